@@ -1,0 +1,211 @@
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "bindings/bindings.h"
+#include "core/hierarchy.h"
+#include "core/hierarchy_error.h"
+
+namespace py = pybind11;
+
+namespace amrstitch::bindings {
+namespace {
+
+Vec3 three(const py::object& obj, const char* what) {
+    if (py::isinstance<py::float_>(obj) || py::isinstance<py::int_>(obj)) {
+        const double v = obj.cast<double>();
+        return {v, v, v};
+    }
+    auto v = obj.cast<std::vector<double>>();
+    if (v.size() != 3) throw HierarchyError(std::string(what) + " must have one or three values");
+    return {v[0], v[1], v[2]};
+}
+
+Index3 index3(const py::handle& obj) {
+    auto v = obj.cast<std::vector<int64_t>>();
+    if (v.size() != 3) throw HierarchyError("box corners must have three indices");
+    return {v[0], v[1], v[2]};
+}
+
+std::vector<int64_t> integer_ratios(const std::vector<double>& ratios, const std::string& source) {
+    std::vector<int64_t> out;
+    for (size_t l = 0; l < ratios.size(); ++l) {
+        const double r = ratios[l];
+        if (!std::isfinite(r) || r != std::floor(r) || r < 2) {
+            std::ostringstream s;
+            s << source << ": level " << l << ": refinement ratio " << r
+              << " is not an integer >= 2";
+            throw HierarchyError(s.str());
+        }
+        out.push_back(static_cast<int64_t>(r));
+    }
+    return out;
+}
+
+std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::object& dx0,
+                                       const std::vector<double>& ratios, const py::list& boxes,
+                                       const py::object& domain, const std::string& source,
+                                       const std::string& field,
+                                       const std::vector<std::string>& fields, double time) {
+    HierarchyInfo info;
+    info.source = source;
+    info.field = field;
+    info.fields = fields.empty() ? std::vector<std::string>{field} : fields;
+    info.time = time;
+    IndexBox domain0;
+    if (!domain.is_none()) {
+        auto d = domain.cast<py::sequence>();
+        if (d.size() != 2) throw HierarchyError(source + ": domain must be (lo, hi)");
+        domain0 = {index3(d[0]), index3(d[1])};
+    }
+    HierarchyBuilder builder(three(origin, "origin"), three(dx0, "dx0"),
+                             integer_ratios(ratios, source), domain0, info);
+    std::vector<int> per_level;
+    for (const py::handle& item : boxes) {
+        auto t = item.cast<py::sequence>();
+        if (t.size() != 4) throw HierarchyError(source + ": each box is (level, lo, hi, array)");
+        const int level = t[0].cast<int>();
+        if (level < 0 || level > 64) {
+            throw HierarchyError(source + ": level " + std::to_string(level) + " out of range");
+        }
+        if (per_level.size() <= static_cast<size_t>(level)) per_level.resize(level + 1, 0);
+        const int index = per_level[static_cast<size_t>(level)]++;
+        const IndexBox box{index3(t[1]), index3(t[2])};
+        auto arr = py::array_t<double, py::array::forcecast>::ensure(t[3]);
+        std::ostringstream where;
+        where << source << ": level " << level << " box " << index << " " << to_string(box);
+        if (!arr) throw HierarchyError(where.str() + ": data is not a numeric array");
+        if (box.empty()) throw HierarchyError(where.str() + ": empty box (hi < lo)");
+        if (arr.ndim() != 3 || arr.shape(0) != box.extent(0) || arr.shape(1) != box.extent(1) ||
+            arr.shape(2) != box.extent(2)) {
+            std::ostringstream s;
+            s << where.str() << ": array shape (";
+            for (py::ssize_t d = 0; d < arr.ndim(); ++d) s << (d ? ", " : "") << arr.shape(d);
+            s << ") does not match the box (" << box.extent(0) << ", " << box.extent(1) << ", "
+              << box.extent(2) << ")";
+            throw HierarchyError(s.str());
+        }
+        const Index3 strides{arr.strides(0) / static_cast<py::ssize_t>(sizeof(double)),
+                             arr.strides(1) / static_cast<py::ssize_t>(sizeof(double)),
+                             arr.strides(2) / static_cast<py::ssize_t>(sizeof(double))};
+        builder.add_box(level, box, arr.data(), strides);
+    }
+    py::gil_scoped_release release;
+    return builder.finish();
+}
+
+py::array boxes_array(const Hierarchy& h, int l) {
+    const Level& lev = h.level(l);
+    py::array_t<int64_t> out({static_cast<py::ssize_t>(lev.boxes.size()), py::ssize_t(2),
+                              py::ssize_t(3)});
+    auto w = out.mutable_unchecked<3>();
+    for (size_t b = 0; b < lev.boxes.size(); ++b) {
+        for (int a = 0; a < 3; ++a) {
+            w(static_cast<py::ssize_t>(b), 0, a) = lev.boxes[b].lo[a];
+            w(static_cast<py::ssize_t>(b), 1, a) = lev.boxes[b].hi[a];
+        }
+    }
+    return out;
+}
+
+int checked_level(const Hierarchy& h, int l) {
+    if (l < 0 || l >= h.num_levels()) {
+        throw py::index_error("level " + std::to_string(l) + " out of range (" +
+                              std::to_string(h.num_levels()) + " levels)");
+    }
+    return l;
+}
+
+}  // namespace
+
+void bind_hierarchy(py::module_& m) {
+    py::class_<Hierarchy, std::shared_ptr<Hierarchy>>(m, "Hierarchy", R"doc(
+An immutable, validated AMR hierarchy holding one cell-centred field.
+
+Cell (i, j, k) of level l spans origin + (i, j, k) * dx(l) to origin + (i+1, j+1, k+1) * dx(l).
+NaN values mean "no data" (rendered transparent); infinities are rejected.
+)doc")
+        .def_static("from_arrays", &from_arrays, py::arg("origin"), py::arg("dx0"),
+                    py::arg("ratios"), py::arg("boxes"), py::kw_only(),
+                    py::arg("domain") = py::none(), py::arg("source") = "<arrays>",
+                    py::arg("field") = "value", py::arg("fields") = std::vector<std::string>{},
+                    py::arg("time") = 0.0,
+                    "Build from a list of (level, lo, hi, array); lo/hi are inclusive indices "
+                    "of the level, array has shape (nx, ny, nz), x first. domain is the "
+                    "physical domain (lo, hi) in level-0 indices (default: bounding box of "
+                    "level 0).")
+        .def_property_readonly("num_levels", &Hierarchy::num_levels)
+        .def_property_readonly("ratios",
+                               [](const Hierarchy& h) {
+                                   std::vector<int64_t> r;
+                                   for (int l = 0; l + 1 < h.num_levels(); ++l)
+                                       r.push_back(h.level(l).ratio_to_finer);
+                                   return r;
+                               })
+        .def_property_readonly("origin",
+                               [](const Hierarchy& h) {
+                                   const Vec3& o = h.origin();
+                                   return py::make_tuple(o[0], o[1], o[2]);
+                               })
+        .def(
+            "dx",
+            [](const Hierarchy& h, int l) {
+                const Vec3& d = h.level(checked_level(h, l)).dx;
+                return py::make_tuple(d[0], d[1], d[2]);
+            },
+            py::arg("level"))
+        .def(
+            "domain",
+            [](const Hierarchy& h, int l) {
+                const IndexBox& d = h.level(checked_level(h, l)).domain;
+                return py::make_tuple(py::make_tuple(d.lo[0], d.lo[1], d.lo[2]),
+                                      py::make_tuple(d.hi[0], d.hi[1], d.hi[2]));
+            },
+            py::arg("level"), "The physical domain (lo, hi) in the level's indices.")
+        .def(
+            "boxes", [](const Hierarchy& h, int l) { return boxes_array(h, checked_level(h, l)); },
+            py::arg("level"), "(n, 2, 3) int64 array of inclusive lo/hi per box.")
+        .def(
+            "num_boxes",
+            [](const Hierarchy& h, int l) { return h.level(checked_level(h, l)).boxes.size(); },
+            py::arg("level"))
+        .def(
+            "data",
+            [](py::object self, int l, int b) {
+                const Hierarchy& h = self.cast<const Hierarchy&>();
+                const Level& lev = h.level(checked_level(h, l));
+                if (b < 0 || static_cast<size_t>(b) >= lev.boxes.size()) {
+                    throw py::index_error("box " + std::to_string(b) + " out of range");
+                }
+                const IndexBox& box = lev.boxes[static_cast<size_t>(b)];
+                const py::ssize_t nx = box.extent(0), ny = box.extent(1), nz = box.extent(2);
+                const py::ssize_t e = sizeof(double);
+                py::array view(py::dtype::of<double>(), {nx, ny, nz}, {e, e * nx, e * nx * ny},
+                               h.box_data(l, b), self);
+                py::detail::array_proxy(view.ptr())->flags &=
+                    ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+                return view;
+            },
+            py::arg("level"), py::arg("box"),
+            "Read-only view (nx, ny, nz), x first, of one box's values.")
+        .def_property_readonly("field", [](const Hierarchy& h) { return h.info().field; })
+        .def_property_readonly("fields", [](const Hierarchy& h) { return h.info().fields; })
+        .def_property_readonly("time", [](const Hierarchy& h) { return h.info().time; })
+        .def_property_readonly("source", [](const Hierarchy& h) { return h.info().source; })
+        .def_property_readonly(
+            "value_range",
+            [](const Hierarchy& h) { return py::make_tuple(h.value_min(), h.value_max()); },
+            "(min, max) over all finite values.")
+        .def_property_readonly("num_cells", &Hierarchy::num_cells)
+        .def_property_readonly("memory_bytes", &Hierarchy::memory_bytes)
+        .def("__repr__", [](const Hierarchy& h) {
+            std::ostringstream s;
+            s << "<amrstitch.Hierarchy '" << h.info().source << "' field '" << h.info().field
+              << "', " << h.num_levels() << " levels, " << h.num_cells() << " cells>";
+            return s.str();
+        });
+}
+
+}  // namespace amrstitch::bindings

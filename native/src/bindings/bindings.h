@@ -1,0 +1,11 @@
+// One binding function per bound class; module.cpp calls them in order.
+#pragma once
+
+#include <pybind11/pybind11.h>
+
+namespace amrstitch::bindings {
+
+void bind_errors(pybind11::module_& m);
+void bind_hierarchy(pybind11::module_& m);
+
+}  // namespace amrstitch::bindings

@@ -1,0 +1,51 @@
+// Integer index boxes of one AMR level (inclusive lo/hi, x fastest in memory).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+namespace amrstitch {
+
+using Index3 = std::array<int64_t, 3>;
+using Vec3 = std::array<double, 3>;
+
+struct IndexBox {
+    Index3 lo{0, 0, 0};
+    Index3 hi{-1, -1, -1};
+
+    int64_t extent(int axis) const { return hi[axis] - lo[axis] + 1; }
+    bool empty() const { return extent(0) <= 0 || extent(1) <= 0 || extent(2) <= 0; }
+    int64_t num_cells() const { return empty() ? 0 : extent(0) * extent(1) * extent(2); }
+
+    bool contains(const Index3& p) const {
+        return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1] &&
+               p[2] >= lo[2] && p[2] <= hi[2];
+    }
+    bool contains(const IndexBox& o) const {
+        for (int a = 0; a < 3; ++a) {
+            if (o.lo[a] < lo[a] || o.hi[a] > hi[a]) return false;
+        }
+        return true;
+    }
+    // Offset of cell p inside the box's x-fastest array.
+    int64_t flat_offset(const Index3& p) const {
+        return (p[0] - lo[0]) + extent(0) * ((p[1] - lo[1]) + extent(1) * (p[2] - lo[2]));
+    }
+
+    IndexBox intersection(const IndexBox& o) const;
+    IndexBox grown(int64_t n) const;
+    IndexBox coarsened(int64_t ratio) const;
+    IndexBox refined(int64_t ratio) const;
+    bool aligned_to(int64_t ratio) const;
+};
+
+// floor(a / b) for b > 0, also for negative a.
+inline int64_t floor_div(int64_t a, int64_t b) {
+    int64_t q = a / b;
+    return (a % b != 0 && a < 0) ? q - 1 : q;
+}
+
+std::string to_string(const IndexBox& box);
+
+}  // namespace amrstitch

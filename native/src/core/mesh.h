@@ -1,0 +1,106 @@
+// The stitch mesh (DESIGN.md section 4): per level, the lattice of cell centres; each
+// lattice cube whose corners are level-l cells or their coarser representatives is one
+// cell, interpolated trilinearly in its cube parameters (u, v, w).
+//
+// Two kinds of cells, so that regular cells are never stored one by one:
+//  - RegularRegion: the cubes whose 8 corners all lie in one box (implicit, structured).
+//    Cubes with a corner covered by the next finer level form `holes`.
+//  - ExplicitCell: every other emitted cube (box borders, cubes between touching boxes,
+//    stitch cells with coarse corners), stored as 8 vertex references.
+//
+// Corner order: corner c sits at cube parameters (c & 1, (c >> 1) & 1, (c >> 2) & 1), i.e.
+// bit 0 is x. Vertices are cells of the hierarchy; a vertex id is stable for a mesh and
+// two corners share a vertex id exactly when they share a representative cell.
+//
+// Lifetime (top-down progressive rendering, paper section 6): a cell of level l is part
+// of pass k (levels 0..k rendered) when l <= k < removed_at. removed_at is l + 1 for a
+// cube with a corner covered by level l + 1 (it is replaced when that level arrives),
+// and kForever otherwise. The complete mesh is the cells with removed_at == kForever.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "core/hierarchy.h"
+
+namespace amrstitch {
+
+constexpr int kForever = 1 << 20;
+
+enum class CellShape : uint8_t {
+    DualHex = 0,      // 8 distinct corners, all real cells of the cube's level (axis-aligned box)
+    Hexahedron = 1,   // 8 distinct corners, some coarse (deformed hexahedron)
+    Prism = 2,        // 6 distinct corners
+    Pyramid = 3,      // 5 distinct corners
+    Tetrahedron = 4,  // 4 distinct corners
+    Other = 5,        // 7 distinct corners (concave corners of a union of boxes) or rarer
+};
+
+struct RegularRegion {
+    int level = 0;
+    int box = 0;
+    IndexBox cubes;                 // lower-corner indices of the cubes: [box.lo, box.hi - 1]
+    std::vector<IndexBox> holes;    // cube ranges with a corner covered by level + 1
+};
+
+struct ExplicitCell {
+    std::array<uint32_t, 8> vertex;  // vertex ids (see Mesh::vertex_*)
+    int16_t level = 0;
+    CellShape shape = CellShape::DualHex;
+    int32_t removed_at = kForever;
+};
+
+struct CellCounts {
+    size_t dual_hexahedra = 0;  // regular dual cells, implicit and explicit
+    size_t hexahedra = 0, prisms = 0, pyramids = 0, tetrahedra = 0, other = 0;
+};
+
+// Geometry of one cell, resolved for computation.
+struct CellCorners {
+    std::array<Vec3, 8> position;
+    std::array<double, 8> value;
+    std::array<uint32_t, 8> vertex;
+};
+
+class Mesh {
+public:
+    // Builds cells of levels 0..max_level (max_level < 0: all levels).
+    Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level);
+
+    const Hierarchy& hierarchy() const { return *hierarchy_; }
+    int max_level() const { return max_level_; }
+
+    const std::vector<RegularRegion>& regular_regions() const { return regions_; }
+    const std::vector<ExplicitCell>& explicit_cells() const { return cells_; }
+
+    Vec3 vertex_position(uint32_t v) const;
+    double vertex_value(uint32_t v) const;
+    CellCorners corners(const ExplicitCell& cell) const;
+
+    // Interpolated value at world points (NaN outside every cell of the complete mesh).
+    // Thread-safe; the caller parallelises.
+    double sample(const Vec3& p) const;
+    // Number of complete-mesh cells containing p (1 inside the tiling, 0 outside).
+    int containing_cells(const Vec3& p) const;
+
+    CellCounts counts() const;  // complete mesh only
+    double volume() const;      // complete mesh only
+    size_t memory_bytes() const;
+
+private:
+    std::shared_ptr<const Hierarchy> hierarchy_;
+    int max_level_ = 0;
+    std::vector<RegularRegion> regions_;
+    std::vector<ExplicitCell> cells_;
+    // Referenced cells: level, index and value position of each vertex id.
+    struct Vertex {
+        Index3 index;
+        int32_t level;
+        size_t value_index;
+    };
+    std::vector<Vertex> vertices_;
+};
+
+}  // namespace amrstitch
