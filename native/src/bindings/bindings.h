@@ -7,5 +7,8 @@ namespace amrstitch::bindings {
 
 void bind_errors(pybind11::module_& m);
 void bind_hierarchy(pybind11::module_& m);
+void bind_camera(pybind11::module_& m);
+void bind_transfer(pybind11::module_& m);
+void bind_render(pybind11::module_& m);
 
 }  // namespace amrstitch::bindings

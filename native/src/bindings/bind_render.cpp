@@ -1,0 +1,119 @@
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+
+#include "bindings/bindings.h"
+#include "core/renderer.h"
+
+namespace py = pybind11;
+
+namespace amrstitch::bindings {
+namespace {
+
+RenderSettings make_settings(const std::vector<double>& opacity,
+                             const std::vector<double>& saturation, const std::string& order,
+                             int samples, const std::string& mapping, int threads,
+                             int tile_size, const std::vector<double>& background) {
+    RenderSettings s;
+    const size_t n = std::max(opacity.size(), saturation.size());
+    s.levels.resize(n);
+    for (size_t l = 0; l < n; ++l) {
+        if (l < opacity.size()) s.levels[l].opacity = opacity[l];
+        if (l < saturation.size()) s.levels[l].saturation = saturation[l];
+    }
+    if (order == "top-down") {
+        s.order = PassOrder::TopDown;
+    } else if (order == "bottom-up") {
+        s.order = PassOrder::BottomUp;
+    } else {
+        throw py::value_error("order must be 'top-down' or 'bottom-up'");
+    }
+    if (mapping == "linear") {
+        s.mapping = Mapping::Linear;
+    } else if (mapping == "exact") {
+        s.mapping = Mapping::Exact;
+    } else {
+        throw py::value_error("mapping must be 'linear' or 'exact'");
+    }
+    if (background.size() != 4) throw py::value_error("background must have 4 values");
+    for (int k = 0; k < 4; ++k) s.background[k] = background[static_cast<size_t>(k)];
+    s.samples_per_cell = samples;
+    s.threads = threads;
+    s.tile_size = tile_size;
+    return s;
+}
+
+py::dict stats_dict(const PassStats& s) {
+    py::dict d;
+    d["unchained_pixels"] = s.unchained_pixels;
+    d["segments"] = s.segments;
+    d["cells_projected"] = s.cells_projected;
+    d["regions"] = s.regions;
+    d["explicit_cells"] = s.explicit_cells;
+    d["peak_segment_bytes"] = s.peak_segment_bytes;
+    d["bin_bytes"] = s.bin_bytes;
+    d["seconds"] = s.seconds;
+    return d;
+}
+
+}  // namespace
+
+void bind_render(py::module_& m) {
+    py::class_<RenderControl, std::shared_ptr<RenderControl>>(m, "RenderControl", R"doc(
+Cancel a running render from another thread and read its progress. cancel() stops the
+current pass between tiles; the render iterator then ends without yielding that pass
+and `cancelled` is True.
+)doc")
+        .def(py::init<>())
+        .def("cancel", [](RenderControl& c) { c.cancel = true; })
+        .def_property_readonly("cancelled", [](const RenderControl& c) { return c.cancel.load(); })
+        .def_property_readonly("progress", [](const RenderControl& c) { return c.progress.load(); },
+                               "Fraction (0..1) of the current pass's tiles done.");
+
+    py::class_<Renderer>(m, "Renderer", "Low-level renderer; use amrstitch.render().")
+        .def(py::init([](const Mesh& mesh, const Camera& camera, const TransferFunction& tf,
+                         const std::vector<double>& opacity,
+                         const std::vector<double>& saturation, const std::string& order,
+                         int samples, const std::string& mapping, int threads, int tile_size,
+                         const std::vector<double>& background) {
+                 return std::make_unique<Renderer>(
+                     mesh, camera, tf,
+                     make_settings(opacity, saturation, order, samples, mapping, threads,
+                                   tile_size, background));
+             }),
+             py::arg("mesh"), py::arg("camera"), py::arg("tf"),
+             py::arg("level_opacity") = std::vector<double>{},
+             py::arg("level_saturation") = std::vector<double>{}, py::arg("order") = "top-down",
+             py::arg("samples_per_cell") = 2, py::arg("mapping") = "linear",
+             py::arg("threads") = 0, py::arg("tile_size") = 32,
+             py::arg("background") = std::vector<double>{0, 0, 0, 0},
+             py::keep_alive<1, 2>())
+        .def_property_readonly("num_passes", &Renderer::num_passes)
+        .def("pass_levels", &Renderer::pass_levels, py::arg("index"))
+        .def(
+            "render_pass",
+            [](const Renderer& r, int index,
+               std::shared_ptr<RenderControl> control) -> py::object {
+                if (index < 0 || index >= r.num_passes()) {
+                    throw py::index_error("pass index out of range");
+                }
+                PassResult res;
+                {
+                    py::gil_scoped_release release;
+                    res = r.render_pass(index, control.get());
+                }
+                if (!res.complete) return py::none();
+                auto* buf = new std::vector<float>(std::move(res.image));
+                py::capsule owner(buf,
+                                  [](void* p) { delete static_cast<std::vector<float>*>(p); });
+                py::array_t<float> image({static_cast<py::ssize_t>(r.height()),
+                                          static_cast<py::ssize_t>(r.width()), py::ssize_t(4)},
+                                         buf->data(), owner);
+                return py::make_tuple(image, py::tuple(py::cast(res.levels)),
+                                      stats_dict(res.stats));
+            },
+            py::arg("index"), py::arg("control") = nullptr);
+}
+
+}  // namespace amrstitch::bindings

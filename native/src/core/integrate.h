@@ -1,0 +1,68 @@
+// Riemann sums along one segment inside one cell (paper equations 5 to 8): midpoint
+// samples, samples_per_cell of them per cell crossing, values interpolated trilinearly in
+// the cell's cube parameters, then the transfer function and the level transform.
+#pragma once
+
+#include <cstdint>
+
+#include "core/ray_cell.h"
+#include "core/segment.h"
+#include "core/transfer_function.h"
+
+namespace amrstitch {
+
+// How cube parameters along a ray are found inside a general cell.
+enum class Mapping : uint8_t {
+    Linear = 0,  // the paper: interpolate (u, v, w) linearly between entry and exit
+    Exact = 1,   // invert the trilinear map x(u, v, w) at each sample (Newton)
+};
+
+struct Shading {
+    const TransferFunction* tf = nullptr;
+    LevelStyle style;
+    bool plain_style = true;  // style is identity: skip the level transform
+    int samples = 2;
+    Mapping mapping = Mapping::Linear;
+
+    inline void shade(double value, double c[4]) const {
+        tf->lookup(value, c);
+        if (!plain_style) TransferFunction::apply_level(style, c);
+    }
+};
+
+inline double trilinear(const double* v, double u, double w1, double w2) {
+    const double a = v[0] + u * (v[1] - v[0]);
+    const double b = v[2] + u * (v[3] - v[2]);
+    const double c = v[4] + u * (v[5] - v[4]);
+    const double d = v[6] + u * (v[7] - v[6]);
+    const double e = a + w1 * (b - a);
+    const double f = c + w1 * (d - c);
+    return e + w2 * (f - e);
+}
+
+// [ta, tb] inside an axis-aligned cube with lower corner lo and 1/size inv; its
+// parameters are exactly linear in position, so sampled values are exact.
+inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, const Vec3& inv,
+                          const double* v, const Shading& sh, Accum& acc) {
+    const int n = sh.samples;
+    const double ds = (tb - ta) / n;
+    if (!(ds > 0)) return;
+    double c[4];
+    for (int i = 0; i < n; ++i) {
+        const double t = ta + (i + 0.5) * ds;
+        const double u0 = (r.o[0] + t * r.d[0] - lo[0]) * inv[0];
+        const double u1 = (r.o[1] + t * r.d[1] - lo[1]) * inv[1];
+        const double u2 = (r.o[2] + t * r.d[2] - lo[2]) * inv[2];
+        sh.shade(trilinear(v, u0, u1, u2), c);
+        acc.sample(c, ds);
+    }
+}
+
+// One hit of a general cell (positions and values of its 8 corners).
+void integrate_cell(const Ray& r, const CellHit& hit, const Vec3* position, const double* value,
+                    const Shading& sh, Accum& acc);
+
+// Cube parameters of world point x in the cell (Newton from guess, clamped to [0, 1]).
+Vec3 invert_trilinear(const Vec3* position, const Vec3& x, Vec3 guess);
+
+}  // namespace amrstitch

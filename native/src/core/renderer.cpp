@@ -1,0 +1,532 @@
+#include "core/renderer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <stdexcept>
+#include <utility>
+
+#include "core/thread_pool.h"
+
+namespace amrstitch {
+
+namespace {
+
+enum ItemKind : uint8_t { kRegion = 0, kBoxCell = 1, kGeneralCell = 2 };
+
+struct HoleInfo {
+    Vec3 lo, hi;
+    int x0, y0, x1, y1;
+};
+
+Index3 plus1(const Index3& i) { return {i[0] + 1, i[1] + 1, i[2] + 1}; }
+
+void box_corners(const Vec3& lo, const Vec3& hi, Vec3* out) {
+    for (int c = 0; c < 8; ++c) {
+        out[c] = {(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]};
+    }
+}
+
+}  // namespace
+
+struct Renderer::Item {
+    uint32_t index = 0;
+    uint8_t kind = kRegion;
+    bool skip_holes = false;
+    int16_t level = 0;
+    int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
+    uint32_t hole_begin = 0, hole_end = 0;
+};
+
+struct Renderer::TileScratch {
+    std::vector<Ray> rays;
+    std::vector<Segment> segs;
+    std::vector<std::pair<double, double>> cuts;
+    std::vector<const void*> holes;
+    size_t max_segs = 0;
+    const std::vector<HoleInfo>* hole_table = nullptr;
+};
+
+Renderer::Renderer(const Mesh& mesh, const Camera& camera, const TransferFunction& tf,
+                   RenderSettings settings)
+    : mesh_(mesh), camera_(camera), tf_(tf), settings_(std::move(settings)) {
+    if (settings_.samples_per_cell < 1 || settings_.samples_per_cell > 1 << 16) {
+        throw std::invalid_argument("render: samples_per_cell must be in 1..65536");
+    }
+    if (settings_.tile_size < 4 || settings_.tile_size > 1024) {
+        throw std::invalid_argument("render: tile_size must be in 4..1024");
+    }
+    for (const LevelStyle& s : settings_.levels) {
+        if (!(s.opacity >= 0) || !std::isfinite(s.opacity) || !(s.saturation >= 0) ||
+            !std::isfinite(s.saturation)) {
+            throw std::invalid_argument("render: level weights must be finite and >= 0");
+        }
+    }
+    // The finest level present in the mesh (a mesh may be built for fewer levels).
+    finest_ = 0;
+    for (const auto& r : mesh_.regular_regions()) finest_ = std::max(finest_, r.level);
+    for (const auto& c : mesh_.explicit_cells()) finest_ = std::max(finest_, int(c.level));
+}
+
+std::vector<int> Renderer::pass_levels(int pass) const {
+    if (pass < 0 || pass > finest_) throw std::out_of_range("render: pass out of range");
+    std::vector<int> out;
+    if (settings_.order == PassOrder::TopDown) {
+        for (int l = 0; l <= pass; ++l) out.push_back(l);
+    } else {
+        for (int l = finest_ - pass; l <= finest_; ++l) out.push_back(l);
+    }
+    return out;
+}
+
+bool Renderer::inside_level0_dual(const Vec3& p) const {
+    // Inside some level-0 lattice cube whose 8 corners are level-0 cells.
+    const Hierarchy& h = mesh_.hierarchy();
+    const Vec3& dx = h.level(0).dx;
+    Index3 i;
+    for (int a = 0; a < 3; ++a) {
+        const double q = (p[a] - h.origin()[a]) / dx[a] - 0.5;
+        if (!std::isfinite(q)) return false;
+        i[a] = static_cast<int64_t>(std::floor(q));
+    }
+    for (int c = 0; c < 8; ++c) {
+        const Index3 j{i[0] + (c & 1), i[1] + ((c >> 1) & 1), i[2] + ((c >> 2) & 1)};
+        if (!h.find(0, j).valid()) return false;
+    }
+    return true;
+}
+
+PassResult Renderer::render_pass(int pass, RenderControl* control) const {
+    const auto start = std::chrono::steady_clock::now();
+    PassResult result;
+    result.levels = pass_levels(pass);
+    const Hierarchy& h = mesh_.hierarchy();
+    const int W = camera_.width(), H = camera_.height();
+    const bool top_down = settings_.order == PassOrder::TopDown;
+    const int coarsest = top_down ? 0 : finest_ - pass;
+    const int finest_in_pass = top_down ? pass : finest_;
+
+    // 1. Select the pass's cells.
+    std::vector<Item> items;
+    const auto& regions = mesh_.regular_regions();
+    const auto& cells = mesh_.explicit_cells();
+    for (size_t i = 0; i < regions.size(); ++i) {
+        const RegularRegion& r = regions[i];
+        if (r.level < coarsest || r.level > finest_in_pass || r.cubes.empty()) continue;
+        Item it;
+        it.index = static_cast<uint32_t>(i);
+        it.kind = kRegion;
+        it.level = static_cast<int16_t>(r.level);
+        it.skip_holes = r.level < finest_in_pass && !r.holes.empty();
+        items.push_back(it);
+    }
+    for (size_t i = 0; i < cells.size(); ++i) {
+        const ExplicitCell& c = cells[i];
+        const bool in = top_down ? (c.level <= pass && pass < c.removed_at)
+                                 : (c.level >= coarsest && c.removed_at > finest_);
+        if (!in) continue;
+        Item it;
+        it.index = static_cast<uint32_t>(i);
+        it.kind = c.shape == CellShape::DualHex ? kBoxCell : kGeneralCell;
+        it.level = c.level;
+        items.push_back(it);
+    }
+    // Hole slots, so the parallel bounds step can write them in place.
+    std::vector<HoleInfo> holes;
+    {
+        size_t n = 0;
+        for (Item& it : items) {
+            if (it.kind != kRegion || !it.skip_holes) continue;
+            it.hole_begin = static_cast<uint32_t>(n);
+            n += regions[it.index].holes.size();
+            it.hole_end = static_cast<uint32_t>(n);
+        }
+        holes.resize(n);
+    }
+
+    // 2. Screen bounds (parallel over chunks of items).
+    const size_t chunk = 4096;
+    const size_t nchunks = (items.size() + chunk - 1) / chunk;
+    parallel_for(nchunks, settings_.threads, [&](size_t ci, int) {
+        Vec3 pts[8];
+        const size_t end = std::min(items.size(), (ci + 1) * chunk);
+        for (size_t k = ci * chunk; k < end; ++k) {
+            Item& it = items[k];
+            if (it.kind == kRegion) {
+                const RegularRegion& r = regions[it.index];
+                box_corners(h.cell_centre(r.level, r.cubes.lo),
+                            h.cell_centre(r.level, plus1(r.cubes.hi)), pts);
+                for (uint32_t j = it.hole_begin; j < it.hole_end; ++j) {
+                    const IndexBox& hb = r.holes[j - it.hole_begin];
+                    HoleInfo& hi = holes[j];
+                    hi.lo = h.cell_centre(r.level, hb.lo);
+                    hi.hi = h.cell_centre(r.level, plus1(hb.hi));
+                    Vec3 hp[8];
+                    box_corners(hi.lo, hi.hi, hp);
+                    if (!camera_.pixel_bounds(hp, 8, hi.x0, hi.y0, hi.x1, hi.y1)) {
+                        hi.x0 = hi.y0 = 0;
+                        hi.x1 = hi.y1 = -1;
+                    }
+                }
+            } else {
+                const CellCorners cc = mesh_.corners(cells[it.index]);
+                for (int c = 0; c < 8; ++c) pts[c] = cc.position[c];
+            }
+            if (!camera_.pixel_bounds(pts, 8, it.x0, it.y0, it.x1, it.y1)) {
+                it.x0 = it.y0 = 0;
+                it.x1 = it.y1 = -1;
+            }
+        }
+    });
+
+    // 3. Bin into tiles (CSR).
+    const int ts = settings_.tile_size;
+    const int ntx = (W + ts - 1) / ts, nty = (H + ts - 1) / ts;
+    const size_t ntiles = static_cast<size_t>(ntx) * nty;
+    std::vector<uint64_t> start_of(ntiles + 1, 0);
+    PassStats& st = result.stats;
+    for (const Item& it : items) {
+        if (it.x0 > it.x1) continue;
+        if (it.kind == kRegion) {
+            const RegularRegion& r = regions[it.index];
+            uint64_t n = static_cast<uint64_t>(r.cubes.num_cells());
+            if (it.skip_holes) {
+                for (const IndexBox& hb : r.holes) n -= static_cast<uint64_t>(hb.num_cells());
+            }
+            st.cells_projected += n;
+            ++st.regions;
+        } else {
+            ++st.cells_projected;
+            ++st.explicit_cells;
+        }
+        for (int ty = it.y0 / ts; ty <= it.y1 / ts; ++ty) {
+            for (int tx = it.x0 / ts; tx <= it.x1 / ts; ++tx) ++start_of[ty * ntx + tx + 1];
+        }
+    }
+    for (size_t t = 0; t < ntiles; ++t) start_of[t + 1] += start_of[t];
+    std::vector<uint32_t> bins(start_of[ntiles]);
+    {
+        std::vector<uint64_t> fill(start_of.begin(), start_of.end() - 1);
+        for (size_t k = 0; k < items.size(); ++k) {
+            const Item& it = items[k];
+            if (it.x0 > it.x1) continue;
+            for (int ty = it.y0 / ts; ty <= it.y1 / ts; ++ty) {
+                for (int tx = it.x0 / ts; tx <= it.x1 / ts; ++tx) {
+                    bins[fill[ty * ntx + tx]++] = static_cast<uint32_t>(k);
+                }
+            }
+        }
+    }
+    st.bin_bytes = bins.size() * sizeof(uint32_t) + start_of.size() * sizeof(uint64_t);
+
+    // 4. Tiles in parallel.
+    result.image.assign(static_cast<size_t>(W) * H * 4, 0.0f);
+    const int nthreads = resolve_threads(settings_.threads);
+    std::vector<TileScratch> scratch(static_cast<size_t>(nthreads));
+    std::vector<PassStats> wstats(static_cast<size_t>(nthreads));
+    for (auto& s : scratch) s.hole_table = &holes;
+    std::atomic<size_t> done{0};
+    if (control) control->progress = 0.0;
+    auto stop = [control]() { return control && control->cancel.load(); };
+    parallel_for(
+        ntiles, nthreads,
+        [&](size_t t, int w) {
+            const size_t b = start_of[t], e = start_of[t + 1];
+            render_tile(items, bins.data() + b, e - b, static_cast<int>(t % ntx),
+                        static_cast<int>(t / ntx), pass, scratch[w], result.image.data(),
+                        wstats[w]);
+            const size_t d = ++done;
+            if (control) control->progress = static_cast<double>(d) / ntiles;
+        },
+        stop);
+    for (size_t w = 0; w < wstats.size(); ++w) {
+        st.unchained_pixels += wstats[w].unchained_pixels;
+        st.segments += wstats[w].segments;
+        st.peak_segment_bytes += scratch[w].max_segs * sizeof(Segment);
+    }
+    result.complete = done.load() == ntiles;
+    st.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return result;
+}
+
+void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, size_t bin_size,
+                           int tile_x, int tile_y, int pass, TileScratch& sc, float* image,
+                           PassStats& stats) const {
+    (void)pass;
+    const Hierarchy& h = mesh_.hierarchy();
+    const int W = camera_.width(), H = camera_.height();
+    const int ts = settings_.tile_size;
+    const int px0 = tile_x * ts, py0 = tile_y * ts;
+    const int px1 = std::min(W, px0 + ts) - 1, py1 = std::min(H, py0 + ts) - 1;
+    const int tw = px1 - px0 + 1;
+    sc.rays.resize(static_cast<size_t>(ts) * ts);
+    for (int y = py0; y <= py1; ++y) {
+        for (int x = px0; x <= px1; ++x) sc.rays[(y - py0) * tw + (x - px0)] = camera_.ray(x, y);
+    }
+    sc.segs.clear();
+    const auto& regions = mesh_.regular_regions();
+    const auto& cells = mesh_.explicit_cells();
+    const std::vector<HoleInfo>& hole_table = *sc.hole_table;
+
+    Shading shading;
+    shading.tf = &tf_;
+    shading.samples = settings_.samples_per_cell;
+    shading.mapping = settings_.mapping;
+    auto set_level = [&](int l) {
+        shading.style = static_cast<size_t>(l) < settings_.levels.size()
+                            ? settings_.levels[static_cast<size_t>(l)]
+                            : LevelStyle{};
+        shading.plain_style = shading.style.opacity == 1.0 && shading.style.saturation == 1.0;
+    };
+    auto push = [&](uint32_t pixel, double t0, double t1, const Accum& acc) {
+        Segment s;
+        s.t0 = t0;
+        s.t1 = t1;
+        s.T = acc.T;
+        s.E[0] = acc.E[0];
+        s.E[1] = acc.E[1];
+        s.E[2] = acc.E[2];
+        s.pixel = pixel;
+        s.flags = t1 <= t0 ? Segment::kInverted : 0;
+        sc.segs.push_back(s);
+    };
+
+    for (size_t bi = 0; bi < bin_size; ++bi) {
+        const Item& it = items[bin[bi]];
+        const int x0 = std::max(it.x0, px0), x1 = std::min(it.x1, px1);
+        const int y0 = std::max(it.y0, py0), y1 = std::min(it.y1, py1);
+        if (x0 > x1 || y0 > y1) continue;
+        set_level(it.level);
+        if (it.kind == kRegion) {
+            const RegularRegion& r = regions[it.index];
+            const int l = r.level;
+            const Level& lev = h.level(l);
+            const IndexBox& box = lev.boxes[static_cast<size_t>(r.box)];
+            const double* data = h.box_data(l, r.box);
+            const int64_t nx = box.extent(0), nxy = box.extent(0) * box.extent(1);
+            const Vec3 lo = h.cell_centre(l, r.cubes.lo);
+            const Vec3 hi = h.cell_centre(l, plus1(r.cubes.hi));
+            const Vec3 inv{1.0 / lev.dx[0], 1.0 / lev.dx[1], 1.0 / lev.dx[2]};
+            // Holes that can touch this tile's part of the region.
+            sc.holes.clear();
+            for (uint32_t j = it.hole_begin; j < it.hole_end; ++j) {
+                const HoleInfo& hi2 = hole_table[j];
+                if (hi2.x0 <= x1 && hi2.x1 >= x0 && hi2.y0 <= y1 && hi2.y1 >= y0) {
+                    sc.holes.push_back(&hi2);
+                }
+            }
+            for (int y = y0; y <= y1; ++y) {
+                for (int x = x0; x <= x1; ++x) {
+                    const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
+                    const Ray& ray = sc.rays[pix];
+                    double ta, tb;
+                    if (!slab(ray, lo, hi, ta, tb)) continue;
+                    ta = std::max(ta, ray.tmin);
+                    tb = std::min(tb, ray.tmax);
+                    if (!(ta < tb)) continue;
+                    // Subtract the holes' t-intervals (same lattice planes as the stitch
+                    // cells that fill them).
+                    sc.cuts.clear();
+                    for (const void* hp : sc.holes) {
+                        const HoleInfo& ho = *static_cast<const HoleInfo*>(hp);
+                        double ha, hb;
+                        if (!slab(ray, ho.lo, ho.hi, ha, hb)) continue;
+                        ha = std::max(ha, ta);
+                        hb = std::min(hb, tb);
+                        if (ha < hb) sc.cuts.emplace_back(ha, hb);
+                    }
+                    std::sort(sc.cuts.begin(), sc.cuts.end());
+                    double cur = ta;
+                    size_t ci = 0;
+                    for (;;) {
+                        const double run_end = ci < sc.cuts.size() ? sc.cuts[ci].first : tb;
+                        if (cur < run_end) {
+                            // 3D DDA over the run [cur, run_end].
+                            Accum acc;
+                            const double a = cur, b = run_end;
+                            Index3 c;
+                            for (int k = 0; k < 3; ++k) {
+                                const double p = ray.o[k] + a * ray.d[k];
+                                double q = std::floor((p - lo[k]) * inv[k]);
+                                const double n = static_cast<double>(r.cubes.hi[k] - r.cubes.lo[k]);
+                                q = q < 0 ? 0 : (q > n ? n : q);
+                                c[k] = r.cubes.lo[k] + static_cast<int64_t>(q);
+                            }
+                            auto plane = [&](int k, int64_t i) {
+                                Index3 q = c;
+                                q[k] = i;
+                                return h.cell_centre(l, q)[k];
+                            };
+                            for (int k = 0; k < 3; ++k) {
+                                const double dk = ray.d[k];
+                                const int64_t clo = r.cubes.lo[k], chi = r.cubes.hi[k];
+                                if (dk > 0) {
+                                    while (c[k] < chi &&
+                                           (plane(k, c[k] + 1) - ray.o[k]) * ray.invd[k] <= a)
+                                        ++c[k];
+                                    while (c[k] > clo &&
+                                           (plane(k, c[k]) - ray.o[k]) * ray.invd[k] > a)
+                                        --c[k];
+                                } else if (dk < 0) {
+                                    while (c[k] > clo &&
+                                           (plane(k, c[k]) - ray.o[k]) * ray.invd[k] <= a)
+                                        --c[k];
+                                    while (c[k] < chi &&
+                                           (plane(k, c[k] + 1) - ray.o[k]) * ray.invd[k] > a)
+                                        ++c[k];
+                                } else {
+                                    while (c[k] < chi && plane(k, c[k] + 1) <= ray.o[k]) ++c[k];
+                                    while (c[k] > clo && plane(k, c[k]) > ray.o[k]) --c[k];
+                                }
+                            }
+                            double t = a;
+                            double v[8];
+                            for (;;) {
+                                double tn = INFINITY;
+                                int m = -1;
+                                for (int k = 0; k < 3; ++k) {
+                                    if (ray.d[k] == 0.0) continue;
+                                    const int64_t pi = ray.d[k] > 0 ? c[k] + 1 : c[k];
+                                    const double tk = (plane(k, pi) - ray.o[k]) * ray.invd[k];
+                                    if (tk < tn) {
+                                        tn = tk;
+                                        m = k;
+                                    }
+                                }
+                                const double te = std::min(tn, b);
+                                if (te > t) {
+                                    const int64_t base = (c[0] - box.lo[0]) +
+                                                         nx * (c[1] - box.lo[1]) +
+                                                         nxy * (c[2] - box.lo[2]);
+                                    for (int q = 0; q < 8; ++q) {
+                                        v[q] = data[base + (q & 1) + ((q >> 1) & 1) * nx +
+                                                    ((q >> 2) & 1) * nxy];
+                                    }
+                                    integrate_box(ray, t, te, h.cell_centre(l, c), inv, v,
+                                                  shading, acc);
+                                    t = te;
+                                }
+                                if (m < 0 || tn >= b) break;
+                                c[m] += ray.d[m] > 0 ? 1 : -1;
+                                if (c[m] < r.cubes.lo[m] || c[m] > r.cubes.hi[m]) break;
+                            }
+                            push(pix, a, b, acc);
+                        }
+                        if (ci >= sc.cuts.size()) break;
+                        cur = std::max(cur, sc.cuts[ci].second);
+                        ++ci;
+                    }
+                }
+            }
+        } else if (it.kind == kBoxCell) {
+            const CellCorners cc = mesh_.corners(cells[it.index]);
+            const Vec3& lo = cc.position[0];
+            const Vec3& hi = cc.position[7];
+            const Vec3 inv{1.0 / (hi[0] - lo[0]), 1.0 / (hi[1] - lo[1]), 1.0 / (hi[2] - lo[2])};
+            for (int y = y0; y <= y1; ++y) {
+                for (int x = x0; x <= x1; ++x) {
+                    const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
+                    const Ray& ray = sc.rays[pix];
+                    double ta, tb;
+                    if (!slab(ray, lo, hi, ta, tb)) continue;
+                    ta = std::max(ta, ray.tmin);
+                    tb = std::min(tb, ray.tmax);
+                    if (!(ta < tb)) continue;
+                    Accum acc;
+                    integrate_box(ray, ta, tb, lo, inv, cc.value.data(), shading, acc);
+                    push(pix, ta, tb, acc);
+                }
+            }
+        } else {
+            const CellCorners cc = mesh_.corners(cells[it.index]);
+            const CellGeometry geo{cc.position.data(), cc.vertex.data()};
+            CellHit hits[6];
+            for (int y = y0; y <= y1; ++y) {
+                for (int x = x0; x <= x1; ++x) {
+                    const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
+                    const Ray& ray = sc.rays[pix];
+                    const int n = intersect_cell(ray, geo, hits);
+                    for (int k = 0; k < n; ++k) {
+                        CellHit hit = hits[k];
+                        if (hit.t1 <= hit.t0) {
+                            // A grazed edge: keep it as a chaining link if in range.
+                            if (hit.t1 < ray.tmin || hit.t0 > ray.tmax) continue;
+                            push(pix, hit.t0, hit.t1, Accum{});
+                            continue;
+                        }
+                        if (hit.t1 <= ray.tmin || hit.t0 >= ray.tmax) continue;
+                        const double len = hit.t1 - hit.t0;
+                        if (hit.t0 < ray.tmin) {
+                            const double f = (ray.tmin - hit.t0) / len;
+                            for (int q = 0; q < 3; ++q)
+                                hit.s0[q] += f * (hits[k].s1[q] - hits[k].s0[q]);
+                            hit.t0 = ray.tmin;
+                        }
+                        if (hit.t1 > ray.tmax) {
+                            const double f = (hits[k].t1 - ray.tmax) / len;
+                            for (int q = 0; q < 3; ++q)
+                                hit.s1[q] -= f * (hits[k].s1[q] - hits[k].s0[q]);
+                            hit.t1 = ray.tmax;
+                        }
+                        Accum acc;
+                        integrate_cell(ray, hit, cc.position.data(), cc.value.data(), shading,
+                                       acc);
+                        push(pix, hit.t0, hit.t1, acc);
+                    }
+                }
+            }
+        }
+    }
+
+    // Sort per pixel along the ray. A degenerate (zero or inverted) link sorts by its
+    // smaller end and before a proper segment starting there, so chains stay ordered.
+    std::sort(sc.segs.begin(), sc.segs.end(), [](const Segment& a, const Segment& b) {
+        if (a.pixel != b.pixel) return a.pixel < b.pixel;
+        const double ka = a.key(), kb = b.key();
+        if (ka != kb) return ka < kb;
+        if (a.flags != b.flags) return a.flags > b.flags;
+        return a.t0 < b.t0;
+    });
+    sc.max_segs = std::max(sc.max_segs, sc.segs.size());
+    stats.segments += sc.segs.size();
+
+    const auto& bg = settings_.background;
+    size_t i = 0;
+    const size_t n = sc.segs.size();
+    for (int y = py0; y <= py1; ++y) {
+        for (int x = px0; x <= px1; ++x) {
+            const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
+            Accum acc;
+            bool broken = false;
+            double prev = 0.0;
+            bool first = true;
+            while (i < n && sc.segs[i].pixel == pix) {
+                const Segment& s = sc.segs[i++];
+                if (!first && s.t0 != prev && !broken) {
+                    if (s.t0 < prev) {
+                        broken = true;  // overlap: two cells claim the same piece
+                    } else {
+                        const Ray& ray = sc.rays[pix];
+                        const double tm = 0.5 * (prev + s.t0);
+                        const Vec3 p{ray.o[0] + tm * ray.d[0], ray.o[1] + tm * ray.d[1],
+                                     ray.o[2] + tm * ray.d[2]};
+                        broken = inside_level0_dual(p);
+                    }
+                }
+                first = false;
+                prev = s.t1;
+                acc.merge(s.T, s.E);
+            }
+            if (broken) ++stats.unchained_pixels;
+            float* out = image + (static_cast<size_t>(y) * W + x) * 4;
+            out[0] = static_cast<float>(acc.E[0] + acc.T * bg[0]);
+            out[1] = static_cast<float>(acc.E[1] + acc.T * bg[1]);
+            out[2] = static_cast<float>(acc.E[2] + acc.T * bg[2]);
+            out[3] = static_cast<float>(1.0 - acc.T + acc.T * bg[3]);
+        }
+    }
+}
+
+}  // namespace amrstitch

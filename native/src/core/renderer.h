@@ -1,0 +1,92 @@
+// Progressive cell projection (DESIGN.md sections 5 and 6, paper sections 5 to 7).
+//
+// A pass projects a set of cells: regular regions (structured, marched cell by cell
+// with a 3D DDA, one segment per run between holes) and explicit cells (one segment per
+// cell crossing). The image is cut into tiles; a pass bins its cells into tiles by
+// screen bounding box, worker threads take tiles, and per tile the segments of every
+// pixel are sorted along the ray, checked for chaining and composited (equations 3, 4).
+//
+// Memory trade against the paper: the paper keeps every pixel's segment queue between
+// passes and erases the segments a finer level affects. We instead re-project the cells
+// each pass keeps, tile by tile, so segment storage is bounded by one tile per thread
+// (reported as peak_segment_bytes) at the price of projecting coarse cells again in
+// every pass.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/integrate.h"
+#include "core/mesh.h"
+#include "core/transfer_function.h"
+
+namespace amrstitch {
+
+enum class PassOrder : uint8_t { TopDown = 0, BottomUp = 1 };
+
+struct RenderSettings {
+    std::vector<LevelStyle> levels;  // per level; missing levels use weights 1
+    PassOrder order = PassOrder::TopDown;
+    int samples_per_cell = 2;
+    Mapping mapping = Mapping::Linear;
+    int threads = 0;      // 0: all hardware threads
+    int tile_size = 32;   // pixels per tile side
+    std::array<double, 4> background{0, 0, 0, 0};  // premultiplied RGBA behind the volume
+};
+
+// Shared with a UI thread: cancel() stops a pass between tiles; progress is the
+// fraction of the current pass's tiles done.
+struct RenderControl {
+    std::atomic<bool> cancel{false};
+    std::atomic<double> progress{0.0};
+};
+
+struct PassStats {
+    uint64_t unchained_pixels = 0;  // pixels whose segments do not chain inside the domain
+    uint64_t segments = 0;          // segments created
+    uint64_t cells_projected = 0;   // cells (regular cubes + explicit cells) on screen
+    uint64_t regions = 0;           // regular regions on screen
+    uint64_t explicit_cells = 0;    // explicit cells on screen
+    uint64_t peak_segment_bytes = 0;  // segment buffers of all threads at their largest
+    uint64_t bin_bytes = 0;           // tile bins
+    double seconds = 0.0;
+};
+
+struct PassResult {
+    std::vector<float> image;  // height * width * 4, premultiplied RGBA, row 0 at the top
+    std::vector<int> levels;   // levels this pass shows
+    PassStats stats;
+    bool complete = true;      // false when cancelled
+};
+
+class Renderer {
+public:
+    Renderer(const Mesh& mesh, const Camera& camera, const TransferFunction& tf,
+             RenderSettings settings);
+
+    int num_passes() const { return finest_ + 1; }
+    int finest_level() const { return finest_; }
+    int width() const { return camera_.width(); }
+    int height() const { return camera_.height(); }
+    std::vector<int> pass_levels(int pass) const;
+    PassResult render_pass(int pass, RenderControl* control) const;
+
+private:
+    struct Item;
+    struct TileScratch;
+    void render_tile(const std::vector<Item>& items, const uint32_t* bin, size_t bin_size,
+                     int tile_x, int tile_y, int pass, TileScratch& scratch, float* image,
+                     PassStats& stats) const;
+    bool inside_level0_dual(const Vec3& p) const;
+
+    const Mesh& mesh_;
+    Camera camera_;
+    TransferFunction tf_;
+    RenderSettings settings_;
+    int finest_ = 0;
+};
+
+}  // namespace amrstitch

@@ -1,0 +1,45 @@
+// Ray segments and emission-absorption compositing (paper equations 3 and 4).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+
+namespace amrstitch {
+
+// A piece [t0, t1] of one pixel's ray with its transparency T and emission E (rgb,
+// already attenuated inside the segment).
+struct Segment {
+    double t0, t1;
+    double T;
+    double E[3];
+    uint32_t pixel;   // index inside the tile
+    uint32_t flags;   // kInverted: t1 < t0 from rounding at a grazed edge (kept for chaining)
+    static constexpr uint32_t kInverted = 1;
+    double key() const { return t0 < t1 ? t0 : t1; }
+};
+
+// Front-to-back accumulation; also the merge of adjacent segments:
+// T = T1 * T2 (equation 3), E = E1 + T1 * E2 (equation 4), S1 nearer the eye.
+struct Accum {
+    double T = 1.0;
+    double E[3] = {0.0, 0.0, 0.0};
+
+    inline void merge(double T2, const double* E2) {
+        for (int k = 0; k < 3; ++k) E[k] += T * E2[k];
+        T *= T2;
+    }
+    // One Riemann-sum sample (equations 6 to 8) of straight colour c[0..2] and slab
+    // opacity c[3] over length ds: o = 1 - (1 - a)^ds, computed stably as
+    // -expm1(ds * log1p(-a)). ds <= 0 contributes nothing (no 0 * inf).
+    inline void sample(const double* c, double ds) {
+        if (!(ds > 0) || !(c[3] > 0)) return;
+        const double o = c[3] >= 1.0 ? 1.0 : -std::expm1(ds * std::log1p(-c[3]));
+        const double w = T * o;
+        E[0] += w * c[0];
+        E[1] += w * c[1];
+        E[2] += w * c[2];
+        T *= 1.0 - o;
+    }
+};
+
+}  // namespace amrstitch

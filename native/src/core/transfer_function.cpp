@@ -1,0 +1,40 @@
+#include "core/transfer_function.h"
+
+#include <stdexcept>
+#include <string>
+
+namespace amrstitch {
+
+TransferFunction::TransferFunction(std::vector<std::array<double, 4>> rgba, double vmin,
+                                   double vmax, bool log_scale)
+    : table_(std::move(rgba)), vmin_(vmin), vmax_(vmax), log_(log_scale) {
+    if (table_.empty()) throw std::invalid_argument("transfer function: empty rgba table");
+    for (size_t i = 0; i < table_.size(); ++i) {
+        const auto& e = table_[i];
+        for (int k = 0; k < 4; ++k) {
+            if (!std::isfinite(e[k]) || e[k] < 0) {
+                throw std::invalid_argument("transfer function: entry " + std::to_string(i) +
+                                            " must be finite and non-negative");
+            }
+        }
+        if (e[3] > 1) {
+            throw std::invalid_argument("transfer function: alpha of entry " +
+                                        std::to_string(i) + " is above 1");
+        }
+    }
+    if (!std::isfinite(vmin) || !std::isfinite(vmax) || !(vmin < vmax)) {
+        throw std::invalid_argument("transfer function: need finite vmin < vmax");
+    }
+    double x0 = vmin, x1 = vmax;
+    if (log_) {
+        if (!(vmin > 0)) throw std::invalid_argument("transfer function: log scale needs vmin > 0");
+        x0 = std::log10(vmin);
+        x1 = std::log10(vmax);
+    }
+    x0_ = x0;
+    last_ = static_cast<double>(table_.size() - 1);
+    scale_ = last_ / (x1 - x0);
+    if (!std::isfinite(scale_)) scale_ = 0.0;
+}
+
+}  // namespace amrstitch

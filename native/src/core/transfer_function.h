@@ -1,0 +1,77 @@
+// The base transfer function (DESIGN.md section 6, paper section 7): an RGBA table sampled
+// evenly over [vmin, vmax] (or over [log10 vmin, log10 vmax]), linearly interpolated and
+// clamped outside. Alpha a is the opacity of a slab one world unit thick, so the
+// extinction is tau = -ln(1 - a) (paper equation 5) and the emission C * tau.
+// NaN data ("no data") is transparent.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <vector>
+
+namespace amrstitch {
+
+// Per-level weights: opacity a -> min(1, opacity * a); the colour's HSV saturation is
+// multiplied by `saturation` (clamped to 1). Weights of exactly 1 change nothing.
+struct LevelStyle {
+    double opacity = 1.0;
+    double saturation = 1.0;
+};
+
+class TransferFunction {
+public:
+    TransferFunction(std::vector<std::array<double, 4>> rgba, double vmin, double vmax,
+                     bool log_scale);
+
+    const std::vector<std::array<double, 4>>& table() const { return table_; }
+    double vmin() const { return vmin_; }
+    double vmax() const { return vmax_; }
+    bool log_scale() const { return log_; }
+
+    // Interpolated straight (not premultiplied) colour and alpha at a data value.
+    inline void lookup(double value, double out[4]) const {
+        if (std::isnan(value)) {
+            out[0] = out[1] = out[2] = out[3] = 0.0;
+            return;
+        }
+        double x = value;
+        if (log_) x = value > 0 ? std::log10(value) : -INFINITY;
+        double f = (x - x0_) * scale_;
+        if (!(f > 0)) f = 0;  // also catches -inf
+        if (f > last_) f = last_;
+        const size_t i = static_cast<size_t>(f);
+        const auto& a = table_[i];
+        if (i + 1 >= table_.size()) {
+            for (int k = 0; k < 4; ++k) out[k] = a[k];
+            return;
+        }
+        const auto& b = table_[i + 1];
+        const double w = f - static_cast<double>(i);
+        for (int k = 0; k < 4; ++k) out[k] = a[k] + w * (b[k] - a[k]);
+    }
+
+    // The level transform, in place on a straight colour and alpha.
+    static inline void apply_level(const LevelStyle& s, double c[4]) {
+        if (s.opacity != 1.0) c[3] = std::min(1.0, s.opacity * c[3]);
+        if (s.saturation != 1.0) {
+            // HSV with hue and value fixed: c' = v - (s'/s) (v - c), s = (v - min) / v.
+            const double v = std::max(c[0], std::max(c[1], c[2]));
+            const double m = std::min(c[0], std::min(c[1], c[2]));
+            if (v > 0 && v > m) {
+                const double sat = (v - m) / v;
+                const double target = std::min(1.0, sat * s.saturation);
+                const double k = target / sat;
+                for (int i = 0; i < 3; ++i) c[i] = v - k * (v - c[i]);
+            }
+        }
+    }
+
+private:
+    std::vector<std::array<double, 4>> table_;
+    double vmin_, vmax_;
+    bool log_;
+    double x0_ = 0, scale_ = 0, last_ = 0;
+};
+
+}  // namespace amrstitch
