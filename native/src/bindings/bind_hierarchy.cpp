@@ -98,8 +98,8 @@ std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::objec
 
 py::array boxes_array(const Hierarchy& h, int l) {
     const Level& lev = h.level(l);
-    py::array_t<int64_t> out({static_cast<py::ssize_t>(lev.boxes.size()), py::ssize_t(2),
-                              py::ssize_t(3)});
+    py::array_t<int64_t> out(
+        {static_cast<py::ssize_t>(lev.boxes.size()), py::ssize_t(2), py::ssize_t(3)});
     auto w = out.mutable_unchecked<3>();
     for (size_t b = 0; b < lev.boxes.size(); ++b) {
         for (int a = 0; a < 3; ++a) {

@@ -7,5 +7,6 @@ namespace amrstitch::bindings {
 
 void bind_errors(pybind11::module_& m);
 void bind_hierarchy(pybind11::module_& m);
+void bind_mesh(pybind11::module_& m);
 
 }  // namespace amrstitch::bindings

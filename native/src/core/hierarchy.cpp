@@ -37,7 +37,8 @@ HierarchyBuilder::HierarchyBuilder(const Vec3& origin, const Vec3& dx0,
     h_->info_ = std::move(info);
     for (int a = 0; a < 3; ++a) {
         if (!(dx0[a] > 0.0) || !std::isfinite(dx0[a]) || !std::isfinite(origin[a])) {
-            throw HierarchyError(h_->info_.source + ": cell size and origin must be finite, dx > 0");
+            throw HierarchyError(h_->info_.source +
+                                 ": cell size and origin must be finite, dx > 0");
         }
     }
     for (size_t l = 0; l < ratios_.size(); ++l) {
@@ -66,11 +67,12 @@ std::string HierarchyBuilder::where(int level, int box) const {
 
 double* HierarchyBuilder::add_box_uninitialised(int level, const IndexBox& box) {
     if (level < 0 || level > 64) {
-        throw HierarchyError(h_->info_.source + ": level " + std::to_string(level) + " out of range");
+        throw HierarchyError(h_->info_.source + ": level " + std::to_string(level) +
+                             " out of range");
     }
     if (box.empty()) {
-        throw HierarchyError(h_->info_.source + ": level " + std::to_string(level) + ": empty box " +
-                             to_string(box));
+        throw HierarchyError(h_->info_.source + ": level " + std::to_string(level) +
+                             ": empty box " + to_string(box));
     }
     while (h_->levels_.size() <= static_cast<size_t>(level)) {
         const size_t l = h_->levels_.size();
@@ -157,8 +159,8 @@ void HierarchyBuilder::validate_nesting(int l) const {
         }
         const IndexBox buffer = under.grown(1).intersection(coarse.domain);
         if (covered_cells(coarse, buffer) != buffer.num_cells()) {
-            throw HierarchyError(where(l, static_cast<int>(b)) +
-                                 ": not properly nested: level " + std::to_string(l - 1) +
+            throw HierarchyError(where(l, static_cast<int>(b)) + ": not properly nested: level " +
+                                 std::to_string(l - 1) +
                                  " must extend one coarse cell beyond it (except at the domain "
                                  "boundary)");
         }

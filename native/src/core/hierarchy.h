@@ -36,7 +36,7 @@ struct HierarchyInfo {
 };
 
 class Hierarchy {
-public:
+  public:
     int num_levels() const { return static_cast<int>(levels_.size()); }
     const Level& level(int l) const { return levels_[static_cast<size_t>(l)]; }
     const Vec3& origin() const { return origin_; }
@@ -60,7 +60,7 @@ public:
     const std::string& source() const { return info_.source; }
     const HierarchyInfo& info() const { return info_; }
 
-private:
+  private:
     friend class HierarchyBuilder;
     std::vector<Level> levels_;
     std::vector<double> values_;
@@ -71,7 +71,7 @@ private:
 
 // Collects boxes and checks everything before the hierarchy exists.
 class HierarchyBuilder {
-public:
+  public:
     // ratios[l] refines level l into l+1; dx0 is the level-0 cell size.
     // domain0 is the physical domain in level-0 indices; empty means "the bounding box
     // of the level-0 boxes". info.source names the file in error messages.
@@ -85,7 +85,7 @@ public:
 
     std::shared_ptr<Hierarchy> finish();
 
-private:
+  private:
     std::string where(int level, int box) const;
     void validate_level(int l) const;
     void validate_nesting(int l) const;

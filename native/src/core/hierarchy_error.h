@@ -8,7 +8,7 @@
 namespace amrstitch {
 
 class HierarchyError : public std::runtime_error {
-public:
+  public:
     explicit HierarchyError(const std::string& what) : std::runtime_error(what) {}
 };
 

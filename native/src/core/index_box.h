@@ -19,8 +19,8 @@ struct IndexBox {
     int64_t num_cells() const { return empty() ? 0 : extent(0) * extent(1) * extent(2); }
 
     bool contains(const Index3& p) const {
-        return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1] &&
-               p[2] >= lo[2] && p[2] <= hi[2];
+        return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1] && p[2] >= lo[2] &&
+               p[2] <= hi[2];
     }
     bool contains(const IndexBox& o) const {
         for (int a = 0; a < 3; ++a) {

@@ -47,7 +47,8 @@ LevelIndex::LevelIndex(const std::vector<IndexBox>& boxes) : boxes_(boxes) {
     bin_boxes_.resize(counts.back());
     std::vector<uint32_t> fill(counts.begin(), counts.end() - 1);
     for (size_t n = 0; n < boxes_.size(); ++n) {
-        for_bins(boxes_[n], [&](int64_t bin) { bin_boxes_[fill[bin]++] = static_cast<int32_t>(n); });
+        for_bins(boxes_[n],
+                 [&](int64_t bin) { bin_boxes_[fill[bin]++] = static_cast<int32_t>(n); });
     }
 }
 

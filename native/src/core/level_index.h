@@ -11,7 +11,7 @@
 namespace amrstitch {
 
 class LevelIndex {
-public:
+  public:
     LevelIndex() = default;
     explicit LevelIndex(const std::vector<IndexBox>& boxes);
 
@@ -22,7 +22,7 @@ public:
 
     size_t memory_bytes() const;
 
-private:
+  private:
     std::vector<IndexBox> boxes_;
     IndexBox bounds_;
     Index3 bin_size_{1, 1, 1};

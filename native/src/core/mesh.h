@@ -21,6 +21,8 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <mutex>
+#include <unordered_map>
 #include <vector>
 
 #include "core/hierarchy.h"
@@ -41,8 +43,8 @@ enum class CellShape : uint8_t {
 struct RegularRegion {
     int level = 0;
     int box = 0;
-    IndexBox cubes;                 // lower-corner indices of the cubes: [box.lo, box.hi - 1]
-    std::vector<IndexBox> holes;    // cube ranges with a corner covered by level + 1
+    IndexBox cubes;               // lower-corner indices of the cubes: [box.lo, box.hi - 1]
+    std::vector<IndexBox> holes;  // cube ranges with a corner covered by level + 1
 };
 
 struct ExplicitCell {
@@ -65,7 +67,7 @@ struct CellCorners {
 };
 
 class Mesh {
-public:
+  public:
     // Builds cells of levels 0..max_level (max_level < 0: all levels).
     Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level);
 
@@ -87,20 +89,46 @@ public:
 
     CellCounts counts() const;  // complete mesh only
     double volume() const;      // complete mesh only
+    // Smallest and largest Jacobian determinant over interior Gauss points of every
+    // explicit complete-mesh cell, relative to the cell's level cell volume.
+    std::array<double, 2> jacobian_range() const;
     size_t memory_bytes() const;
 
-private:
+    // Lattice cube (lower corner) of an explicit cell, derived from a real corner.
+    Index3 cube_of(const ExplicitCell& cell) const;
+
+  private:
+    struct Vertex {
+        int32_t level;
+        int32_t box;
+        uint32_t offset;  // inside the box's x-fastest array
+    };
+    struct CellKey {
+        int64_t key;
+        uint32_t cell;
+    };
+
+    uint32_t vertex_id(int level, const CellRef& ref);
+    void build_level(int l);
+    void emit_shell_cube(int l, int b, const Index3& cube);
+    bool covered(int l, const Index3& p) const;
+    // Finest cell at level <= l holding the centre of lattice point p of level l.
+    bool representative(int l, const Index3& p, int& rep_level, CellRef& ref) const;
+    int64_t cube_key(const Index3& c) const;
+    const std::vector<CellKey>& lookup(int l) const;
+    bool regular_cube(int l, const Index3& c, int& box) const;
+    int locate_explicit(int l, const Vec3& p, double* value, bool count_all) const;
+
     std::shared_ptr<const Hierarchy> hierarchy_;
     int max_level_ = 0;
     std::vector<RegularRegion> regions_;
     std::vector<ExplicitCell> cells_;
-    // Referenced cells: level, index and value position of each vertex id.
-    struct Vertex {
-        Index3 index;
-        int32_t level;
-        size_t value_index;
-    };
     std::vector<Vertex> vertices_;
+    std::unordered_map<size_t, uint32_t> vertex_map_;  // value index -> id, during build
+    std::vector<int> search_radius_;  // per level, in lattice cubes, for point location
+    // Built on first use by sample()/containing_cells() only.
+    mutable std::vector<std::vector<CellKey>> lookup_;
+    mutable std::once_flag lookup_once_;
 };
 
 }  // namespace amrstitch

@@ -1,0 +1,432 @@
+#include "core/mesh.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <unordered_map>
+
+#include "core/hierarchy_error.h"
+#include "core/trilinear.h"
+
+namespace amrstitch {
+namespace {
+
+constexpr std::array<Index3, 8> kCornerOffset = {
+    {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}, {0, 0, 1}, {1, 0, 1}, {0, 1, 1}, {1, 1, 1}}};
+
+Index3 add(const Index3& a, const Index3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+
+CellShape shape_of(const std::array<uint32_t, 8>& ids, bool all_real) {
+    std::array<uint32_t, 8> s = ids;
+    std::sort(s.begin(), s.end());
+    const auto distinct = std::unique(s.begin(), s.end()) - s.begin();
+    switch (distinct) {
+        case 8:
+            return all_real ? CellShape::DualHex : CellShape::Hexahedron;
+        case 6:
+            return CellShape::Prism;
+        case 5:
+            return CellShape::Pyramid;
+        case 4:
+            return CellShape::Tetrahedron;
+        default:
+            return CellShape::Other;
+    }
+}
+
+// Number of cubes in the union of boxes (holes may overlap): coordinate compression.
+int64_t union_cells(const std::vector<IndexBox>& boxes) {
+    if (boxes.empty()) return 0;
+    std::array<std::vector<int64_t>, 3> cuts;
+    for (const IndexBox& b : boxes)
+        for (int a = 0; a < 3; ++a) {
+            cuts[a].push_back(b.lo[a]);
+            cuts[a].push_back(b.hi[a] + 1);
+        }
+    for (auto& c : cuts) {
+        std::sort(c.begin(), c.end());
+        c.erase(std::unique(c.begin(), c.end()), c.end());
+    }
+    int64_t total = 0;
+    for (size_t k = 0; k + 1 < cuts[2].size(); ++k)
+        for (size_t j = 0; j + 1 < cuts[1].size(); ++j)
+            for (size_t i = 0; i + 1 < cuts[0].size(); ++i) {
+                const Index3 p{cuts[0][i], cuts[1][j], cuts[2][k]};
+                for (const IndexBox& b : boxes) {
+                    if (b.contains(p)) {
+                        total += (cuts[0][i + 1] - cuts[0][i]) * (cuts[1][j + 1] - cuts[1][j]) *
+                                 (cuts[2][k + 1] - cuts[2][k]);
+                        break;
+                    }
+                }
+            }
+    return total;
+}
+
+}  // namespace
+
+Mesh::Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level)
+    : hierarchy_(std::move(hierarchy)) {
+    const int finest = hierarchy_->num_levels() - 1;
+    max_level_ = (max_level < 0 || max_level > finest) ? finest : max_level;
+    search_radius_.assign(static_cast<size_t>(max_level_ + 1), 1);
+    lookup_.resize(static_cast<size_t>(max_level_ + 1));
+    for (int l = 0; l <= max_level_; ++l) build_level(l);
+    std::unordered_map<size_t, uint32_t>().swap(vertex_map_);
+}
+
+uint32_t Mesh::vertex_id(int level, const CellRef& ref) {
+    auto it = vertex_map_.find(ref.value_index);
+    if (it != vertex_map_.end()) return it->second;
+    const size_t box_start = hierarchy_->level(level).offsets[static_cast<size_t>(ref.box)];
+    const uint32_t id = static_cast<uint32_t>(vertices_.size());
+    vertices_.push_back({level, ref.box, static_cast<uint32_t>(ref.value_index - box_start)});
+    vertex_map_.emplace(ref.value_index, id);
+    return id;
+}
+
+bool Mesh::covered(int l, const Index3& p) const {
+    if (l >= max_level_) return false;
+    const int64_t r = hierarchy_->level(l).ratio_to_finer;
+    return hierarchy_->find(l + 1, {p[0] * r, p[1] * r, p[2] * r}).valid();
+}
+
+bool Mesh::representative(int l, const Index3& p, int& rep_level, CellRef& ref) const {
+    if (!hierarchy_->level(l).domain.contains(p)) return false;
+    Index3 q = p;
+    for (int m = l; m >= 0; --m) {
+        if (m < l) {
+            const int64_t r = hierarchy_->level(m).ratio_to_finer;
+            for (int a = 0; a < 3; ++a) q[a] = floor_div(q[a], r);
+        }
+        ref = hierarchy_->find(m, q);
+        if (ref.valid()) {
+            rep_level = m;
+            return true;
+        }
+    }
+    return false;
+}
+
+void Mesh::build_level(int l) {
+    const Level& lev = hierarchy_->level(l);
+    for (size_t b = 0; b < lev.boxes.size(); ++b) {
+        const IndexBox& box = lev.boxes[b];
+        // Regular region: cubes whose 8 corners all lie in this box.
+        RegularRegion region;
+        region.level = l;
+        region.box = static_cast<int>(b);
+        region.cubes = {box.lo, {box.hi[0] - 1, box.hi[1] - 1, box.hi[2] - 1}};
+        if (!region.cubes.empty() && l < max_level_) {
+            const int64_t r = lev.ratio_to_finer;
+            std::vector<int32_t> fine;
+            hierarchy_->level(l + 1).index.query(box.grown(1).refined(r), fine);
+            for (int32_t f : fine) {
+                const IndexBox under =
+                    hierarchy_->level(l + 1).boxes[static_cast<size_t>(f)].coarsened(r);
+                // A cube has a covered corner when its lower corner is within one cell below.
+                const IndexBox hole =
+                    IndexBox{{under.lo[0] - 1, under.lo[1] - 1, under.lo[2] - 1}, under.hi}
+                        .intersection(region.cubes);
+                if (!hole.empty()) region.holes.push_back(hole);
+            }
+        }
+        if (!region.cubes.empty()) regions_.push_back(std::move(region));
+        // The shell: cubes with some but not all corners in this box.
+        const IndexBox shell = IndexBox{box.lo, box.hi}.grown(1);
+        for (int64_t k = shell.lo[2]; k <= box.hi[2]; ++k)
+            for (int64_t j = shell.lo[1]; j <= box.hi[1]; ++j) {
+                const bool inner_jk =
+                    k >= box.lo[2] && k < box.hi[2] && j >= box.lo[1] && j < box.hi[1];
+                for (int64_t i = shell.lo[0]; i <= box.hi[0]; ++i) {
+                    if (inner_jk && i >= box.lo[0] && i < box.hi[0]) {
+                        i = box.hi[0] - 1;  // skip the regular interior of this row
+                        continue;
+                    }
+                    emit_shell_cube(l, static_cast<int>(b), {i, j, k});
+                }
+            }
+    }
+}
+
+void Mesh::emit_shell_cube(int l, int b, const Index3& cube) {
+    const Level& lev = hierarchy_->level(l);
+    ExplicitCell cell;
+    cell.level = static_cast<int16_t>(l);
+    bool owner_checked = false, all_real = true, any_covered = false;
+    double displacement = 0;
+    for (int c = 0; c < 8; ++c) {
+        const Index3 p = add(cube, kCornerOffset[static_cast<size_t>(c)]);
+        if (!lev.domain.contains(p)) return;
+        CellRef ref = hierarchy_->find(l, p);
+        int rep_level = l;
+        if (ref.valid()) {
+            // The box of the first real corner owns the cube, so each cube is emitted once.
+            if (!owner_checked) {
+                if (ref.box != b) return;
+                owner_checked = true;
+            }
+            any_covered = any_covered || covered(l, p);
+        } else {
+            all_real = false;
+            if (!representative(l, p, rep_level, ref)) return;
+            // How far the representative sits from the lattice point, in level-l cells.
+            const Vec3 centre = hierarchy_->cell_centre(l, p);
+            const Level& rl = hierarchy_->level(rep_level);
+            const IndexBox& rb = rl.boxes[static_cast<size_t>(ref.box)];
+            const int64_t off =
+                static_cast<int64_t>(ref.value_index - rl.offsets[static_cast<size_t>(ref.box)]);
+            const Index3 q{rb.lo[0] + off % rb.extent(0),
+                           rb.lo[1] + (off / rb.extent(0)) % rb.extent(1),
+                           rb.lo[2] + off / (rb.extent(0) * rb.extent(1))};
+            const Vec3 qc = hierarchy_->cell_centre(rep_level, q);
+            for (int a = 0; a < 3; ++a)
+                displacement = std::max(displacement, std::abs(qc[a] - centre[a]) / lev.dx[a]);
+        }
+        cell.vertex[static_cast<size_t>(c)] = vertex_id(rep_level, ref);
+    }
+    cell.shape = shape_of(cell.vertex, all_real);
+    cell.removed_at = any_covered ? l + 1 : kForever;
+    int& radius = search_radius_[static_cast<size_t>(l)];
+    radius = std::max(radius, static_cast<int>(std::ceil(displacement)) + 1);
+    cells_.push_back(cell);
+}
+
+Vec3 Mesh::vertex_position(uint32_t v) const {
+    const Vertex& vx = vertices_[v];
+    const IndexBox& box = hierarchy_->level(vx.level).boxes[static_cast<size_t>(vx.box)];
+    const int64_t off = vx.offset, nx = box.extent(0), ny = box.extent(1);
+    const Index3 p{box.lo[0] + off % nx, box.lo[1] + (off / nx) % ny, box.lo[2] + off / (nx * ny)};
+    return hierarchy_->cell_centre(vx.level, p);
+}
+
+double Mesh::vertex_value(uint32_t v) const {
+    const Vertex& vx = vertices_[v];
+    return hierarchy_->box_data(vx.level, vx.box)[vx.offset];
+}
+
+CellCorners Mesh::corners(const ExplicitCell& cell) const {
+    CellCorners out;
+    for (size_t c = 0; c < 8; ++c) {
+        out.vertex[c] = cell.vertex[c];
+        out.position[c] = vertex_position(cell.vertex[c]);
+        out.value[c] = vertex_value(cell.vertex[c]);
+    }
+    return out;
+}
+
+Index3 Mesh::cube_of(const ExplicitCell& cell) const {
+    for (size_t c = 0; c < 8; ++c) {
+        const Vertex& vx = vertices_[cell.vertex[c]];
+        if (vx.level != cell.level) continue;
+        const IndexBox& box = hierarchy_->level(vx.level).boxes[static_cast<size_t>(vx.box)];
+        const int64_t off = vx.offset, nx = box.extent(0), ny = box.extent(1);
+        const Index3 p{box.lo[0] + off % nx, box.lo[1] + (off / nx) % ny,
+                       box.lo[2] + off / (nx * ny)};
+        const Index3& o = kCornerOffset[c];
+        return {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
+    }
+    return {0, 0, 0};  // unreachable: every explicit cell has a real corner
+}
+
+int64_t Mesh::cube_key(const Index3& c) const {
+    constexpr int64_t kBits = 21, kMax = (int64_t(1) << kBits) - 1;
+    int64_t key = 0;
+    for (int a = 2; a >= 0; --a) {
+        const int64_t v = c[a] + 1;
+        if (v < 0 || v > kMax) return -1;
+        key = (key << kBits) | v;
+    }
+    return key;
+}
+
+const std::vector<Mesh::CellKey>& Mesh::lookup(int l) const {
+    std::call_once(lookup_once_, [this] {
+        for (size_t n = 0; n < cells_.size(); ++n) {
+            const ExplicitCell& cell = cells_[n];
+            if (cell.removed_at != kForever) continue;
+            const int64_t key = cube_key(cube_of(cell));
+            if (key < 0) {
+                throw HierarchyError(hierarchy_->source() +
+                                     ": index space too large for point location");
+            }
+            lookup_[static_cast<size_t>(cell.level)].push_back({key, static_cast<uint32_t>(n)});
+        }
+        for (auto& v : lookup_) {
+            std::sort(v.begin(), v.end(),
+                      [](const CellKey& a, const CellKey& b) { return a.key < b.key; });
+        }
+    });
+    return lookup_[static_cast<size_t>(l)];
+}
+
+bool Mesh::regular_cube(int l, const Index3& c, int& box) const {
+    const CellRef ref = hierarchy_->find(l, c);
+    if (!ref.valid()) return false;
+    const IndexBox& b = hierarchy_->level(l).boxes[static_cast<size_t>(ref.box)];
+    if (!b.contains(add(c, {1, 1, 1}))) return false;
+    for (const Index3& o : kCornerOffset) {
+        if (covered(l, add(c, o))) return false;
+    }
+    box = ref.box;
+    return true;
+}
+
+// Searches the explicit cells of level l near p. Returns the number of cells holding p
+// (stops at the first unless count_all) and writes the value of the first.
+int Mesh::locate_explicit(int l, const Vec3& p, double* value, bool count_all) const {
+    const Level& lev = hierarchy_->level(l);
+    const Vec3& o = hierarchy_->origin();
+    Index3 c0;
+    for (int a = 0; a < 3; ++a) {
+        c0[a] = static_cast<int64_t>(std::floor((p[a] - o[a]) / lev.dx[a] - 0.5));
+    }
+    const std::vector<CellKey>& keys = lookup(l);
+    const int r = search_radius_[static_cast<size_t>(l)];
+    int found = 0;
+    constexpr double kTol = 1e-10;
+    for (int64_t k = c0[2] - r; k <= c0[2] + r; ++k)
+        for (int64_t j = c0[1] - r; j <= c0[1] + r; ++j)
+            for (int64_t i = c0[0] - r; i <= c0[0] + r; ++i) {
+                const int64_t key = cube_key({i, j, k});
+                if (key < 0) continue;
+                auto it = std::lower_bound(keys.begin(), keys.end(), key,
+                                           [](const CellKey& a, int64_t kk) { return a.key < kk; });
+                if (it == keys.end() || it->key != key) continue;
+                const CellCorners cc = corners(cells_[it->cell]);
+                Vec3 t{0.5, 0.5, 0.5};
+                if (!invert_trilinear(cc.position, p, t)) continue;
+                bool inside = true;
+                for (int a = 0; a < 3; ++a) inside = inside && t[a] >= -kTol && t[a] <= 1 + kTol;
+                if (!inside) continue;
+                if (found == 0 && value) {
+                    for (double& x : t) x = std::min(1.0, std::max(0.0, x));
+                    *value = trilinear_value(cc.value, t);
+                }
+                ++found;
+                if (!count_all) return found;
+            }
+    return found;
+}
+
+double Mesh::sample(const Vec3& p) const {
+    const Vec3& o = hierarchy_->origin();
+    for (int l = max_level_; l >= 0; --l) {
+        const Level& lev = hierarchy_->level(l);
+        Index3 c;
+        Vec3 t;
+        for (int a = 0; a < 3; ++a) {
+            const double x = (p[a] - o[a]) / lev.dx[a] - 0.5;
+            c[a] = static_cast<int64_t>(std::floor(x));
+            t[a] = x - static_cast<double>(c[a]);
+        }
+        int box = -1;
+        if (regular_cube(l, c, box)) {
+            const IndexBox& b = lev.boxes[static_cast<size_t>(box)];
+            const double* data = hierarchy_->box_data(l, box);
+            std::array<double, 8> v;
+            for (size_t n = 0; n < 8; ++n) v[n] = data[b.flat_offset(add(c, kCornerOffset[n]))];
+            return trilinear_value(v, t);
+        }
+        double value = 0;
+        if (locate_explicit(l, p, &value, false) > 0) return value;
+    }
+    return std::numeric_limits<double>::quiet_NaN();
+}
+
+int Mesh::containing_cells(const Vec3& p) const {
+    const Vec3& o = hierarchy_->origin();
+    int count = 0;
+    for (int l = max_level_; l >= 0; --l) {
+        const Level& lev = hierarchy_->level(l);
+        Index3 c;
+        for (int a = 0; a < 3; ++a) {
+            c[a] = static_cast<int64_t>(std::floor((p[a] - o[a]) / lev.dx[a] - 0.5));
+        }
+        int box = -1;
+        if (regular_cube(l, c, box)) ++count;
+        count += locate_explicit(l, p, nullptr, true);
+    }
+    return count;
+}
+
+CellCounts Mesh::counts() const {
+    CellCounts n;
+    for (const RegularRegion& r : regions_) {
+        n.dual_hexahedra += static_cast<size_t>(r.cubes.num_cells() - union_cells(r.holes));
+    }
+    for (const ExplicitCell& c : cells_) {
+        if (c.removed_at != kForever) continue;
+        switch (c.shape) {
+            case CellShape::DualHex:
+                ++n.dual_hexahedra;
+                break;
+            case CellShape::Hexahedron:
+                ++n.hexahedra;
+                break;
+            case CellShape::Prism:
+                ++n.prisms;
+                break;
+            case CellShape::Pyramid:
+                ++n.pyramids;
+                break;
+            case CellShape::Tetrahedron:
+                ++n.tetrahedra;
+                break;
+            case CellShape::Other:
+                ++n.other;
+                break;
+        }
+    }
+    return n;
+}
+
+double Mesh::volume() const {
+    double v = 0;
+    for (const RegularRegion& r : regions_) {
+        const Vec3& dx = hierarchy_->level(r.level).dx;
+        v +=
+            static_cast<double>(r.cubes.num_cells() - union_cells(r.holes)) * dx[0] * dx[1] * dx[2];
+    }
+    // det J of a trilinear map has degree <= 2 per parameter: 2-point Gauss is exact.
+    const double g[2] = {0.5 - 0.5 / std::sqrt(3.0), 0.5 + 0.5 / std::sqrt(3.0)};
+    for (const ExplicitCell& c : cells_) {
+        if (c.removed_at != kForever) continue;
+        const CellCorners cc = corners(c);
+        for (double w : g)
+            for (double vv : g)
+                for (double u : g) v += 0.125 * trilinear_jacobian(cc.position, {u, vv, w}).det();
+    }
+    return v;
+}
+
+std::array<double, 2> Mesh::jacobian_range() const {
+    const double s = 0.5 * std::sqrt(0.6);
+    const double g[3] = {0.5 - s, 0.5, 0.5 + s};
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const ExplicitCell& c : cells_) {
+        if (c.removed_at != kForever) continue;
+        const CellCorners cc = corners(c);
+        const Vec3& dx = hierarchy_->level(c.level).dx;
+        const double unit = dx[0] * dx[1] * dx[2];
+        for (double w : g)
+            for (double v : g)
+                for (double u : g) {
+                    const double d = trilinear_jacobian(cc.position, {u, v, w}).det() / unit;
+                    lo = std::min(lo, d);
+                    hi = std::max(hi, d);
+                }
+    }
+    return {lo, hi};
+}
+
+size_t Mesh::memory_bytes() const {
+    size_t bytes = sizeof(Mesh) + regions_.capacity() * sizeof(RegularRegion) +
+                   cells_.capacity() * sizeof(ExplicitCell) +
+                   vertices_.capacity() * sizeof(Vertex) + search_radius_.capacity() * sizeof(int);
+    for (const RegularRegion& r : regions_) bytes += r.holes.capacity() * sizeof(IndexBox);
+    for (const auto& v : lookup_) bytes += v.capacity() * sizeof(CellKey);
+    return bytes;
+}
+
+}  // namespace amrstitch
