@@ -10,7 +10,7 @@ inline double clamp01(double x) { return x < 0 ? 0 : (x > 1 ? 1 : x); }
 
 }  // namespace
 
-Vec3 invert_trilinear(const Vec3* p, const Vec3& x, Vec3 s) {
+Vec3 invert_cell_map(const Vec3* p, const Vec3& x, Vec3 s) {
     for (int it = 0; it < 12; ++it) {
         const double u = s[0], v = s[1], w = s[2];
         const double wu[2] = {1 - u, u}, wv[2] = {1 - v, v}, ww[2] = {1 - w, w};
@@ -66,7 +66,7 @@ void integrate_cell(const Ray& r, const CellHit& hit, const Vec3* position, cons
         if (sh.mapping == Mapping::Exact) {
             const double t = hit.t0 + (i + 0.5) * ds;
             const Vec3 x{r.o[0] + t * r.d[0], r.o[1] + t * r.d[1], r.o[2] + t * r.d[2]};
-            s = invert_trilinear(position, x, s);
+            s = invert_cell_map(position, x, s);
         } else {
             for (double& q : s) q = clamp01(q);
         }

@@ -63,6 +63,6 @@ void integrate_cell(const Ray& r, const CellHit& hit, const Vec3* position, cons
                     const Shading& sh, Accum& acc);
 
 // Cube parameters of world point x in the cell (Newton from guess, clamped to [0, 1]).
-Vec3 invert_trilinear(const Vec3* position, const Vec3& x, Vec3 guess);
+Vec3 invert_cell_map(const Vec3* position, const Vec3& x, Vec3 guess);
 
 }  // namespace amrstitch
