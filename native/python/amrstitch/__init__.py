@@ -1,6 +1,17 @@
 """amrstitch: crack-free volume rendering of adaptive mesh refinement data."""
 
-from ._core import Hierarchy, HierarchyError, Mesh
+from ._core import Camera, Hierarchy, HierarchyError, Mesh, RenderControl, TransferFunction
+from .render import RenderPass, render, render_image
 
-__all__ = ["Hierarchy", "HierarchyError", "Mesh"]
+__all__ = [
+    "Camera",
+    "Hierarchy",
+    "HierarchyError",
+    "Mesh",
+    "RenderControl",
+    "RenderPass",
+    "TransferFunction",
+    "render",
+    "render_image",
+]
 __version__ = "0.1.0"

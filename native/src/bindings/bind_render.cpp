@@ -14,8 +14,13 @@ namespace {
 RenderSettings make_settings(const std::vector<double>& opacity,
                              const std::vector<double>& saturation, const std::string& order,
                              int samples, const std::string& mapping, int threads,
-                             int tile_size, const std::vector<double>& background) {
+                             int tile_size, const std::vector<double>& background,
+                   const std::vector<int>& debug_pixel) {
     RenderSettings s;
+    if (debug_pixel.size() == 2) {
+        s.debug_x = debug_pixel[0];
+        s.debug_y = debug_pixel[1];
+    }
     const size_t n = std::max(opacity.size(), saturation.size());
     s.levels.resize(n);
     for (size_t l = 0; l < n; ++l) {
@@ -76,11 +81,12 @@ and `cancelled` is True.
                          const std::vector<double>& opacity,
                          const std::vector<double>& saturation, const std::string& order,
                          int samples, const std::string& mapping, int threads, int tile_size,
-                         const std::vector<double>& background) {
+                         const std::vector<double>& background,
+                         const std::vector<int>& debug_pixel) {
                  return std::make_unique<Renderer>(
                      mesh, camera, tf,
                      make_settings(opacity, saturation, order, samples, mapping, threads,
-                                   tile_size, background));
+                                   tile_size, background, debug_pixel));
              }),
              py::arg("mesh"), py::arg("camera"), py::arg("tf"),
              py::arg("level_opacity") = std::vector<double>{},
@@ -88,7 +94,7 @@ and `cancelled` is True.
              py::arg("samples_per_cell") = 2, py::arg("mapping") = "linear",
              py::arg("threads") = 0, py::arg("tile_size") = 32,
              py::arg("background") = std::vector<double>{0, 0, 0, 0},
-             py::keep_alive<1, 2>())
+             py::arg("debug_pixel") = std::vector<int>{}, py::keep_alive<1, 2>())
         .def_property_readonly("num_passes", &Renderer::num_passes)
         .def("pass_levels", &Renderer::pass_levels, py::arg("index"))
         .def(
@@ -110,8 +116,15 @@ and `cancelled` is True.
                 py::array_t<float> image({static_cast<py::ssize_t>(r.height()),
                                           static_cast<py::ssize_t>(r.width()), py::ssize_t(4)},
                                          buf->data(), owner);
-                return py::make_tuple(image, py::tuple(py::cast(res.levels)),
-                                      stats_dict(res.stats));
+                py::dict stats = stats_dict(res.stats);
+                if (!res.debug_segments.empty()) {
+                    py::list segs;
+                    for (const Segment& sg : res.debug_segments) {
+                        segs.append(py::make_tuple(sg.t0, sg.t1, sg.T, sg.E[0], sg.flags, sg.source));
+                    }
+                    stats["debug_segments"] = segs;
+                }
+                return py::make_tuple(image, py::tuple(py::cast(res.levels)), stats);
             },
             py::arg("index"), py::arg("control") = nullptr);
 }

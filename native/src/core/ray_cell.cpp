@@ -10,36 +10,6 @@ namespace {
 constexpr int kFace[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4},
                              {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
 
-struct Sheared {
-    double x, y, z;
-};
-
-// Sign of the 2x2 determinant a.x * b.y - a.y * b.x, exact: the plain products decide
-// unless the difference is close to rounding, then Kahan's FMA form (error below 1.5 ulp
-// of the result, so its sign is the true sign).
-inline double cross2(const Sheared& a, const Sheared& b) {
-    const double p = a.x * b.y, q = a.y * b.x;
-    const double e = p - q;
-    if (std::fabs(e) > 1e-14 * (std::fabs(p) + std::fabs(q))) return e;
-    const double w = b.x * a.y;
-    const double err = std::fma(-b.x, a.y, w);
-    const double f = std::fma(a.x, b.y, -w);
-    return f + err;
-}
-
-// Edge function of the canonical edge a -> b (a has the smaller vertex id) and its sign
-// under the perturbation of the ray by (eps, eps^2): when the value is exactly 0, the
-// perturbed value is cross(b - a, delta) = (b.x - a.x) eps^2 - (b.y - a.y) eps.
-inline int edge_sign(const Sheared& a, const Sheared& b, double& value) {
-    value = cross2(a, b);
-    if (value > 0) return 1;
-    if (value < 0) return -1;
-    const double dy = b.y - a.y, dx = b.x - a.x;
-    if (dy != 0) return dy > 0 ? -1 : 1;
-    if (dx != 0) return dx > 0 ? 1 : -1;
-    return 0;  // edge collapsed to a point in the projection: the triangle is edge-on
-}
-
 struct Hit {
     double t;
     bool front;
@@ -121,12 +91,7 @@ void finish_ray(Ray& r) {
 
 int intersect_cell(const Ray& r, const CellGeometry& cell, CellHit* out) {
     Sheared v[8];
-    for (int i = 0; i < 8; ++i) {
-        const Vec3& p = cell.position[i];
-        const double ax = p[r.kx] - r.o[r.kx], ay = p[r.ky] - r.o[r.ky],
-                     az = p[r.kz] - r.o[r.kz];
-        v[i] = {ax - r.sx * az, ay - r.sy * az, r.sz * az};
-    }
+    for (int i = 0; i < 8; ++i) v[i] = shear(r, cell.position[i]);
     Hit hits[12];
     int n = 0;
     for (const auto& f : kFace) {
@@ -166,6 +131,127 @@ int intersect_cell(const Ray& r, const CellGeometry& cell, CellHit* out) {
         }
     }
     return count;
+}
+
+}  // namespace amrstitch
+
+namespace amrstitch {
+
+LatticeBox lattice_box(const Hierarchy& h, int level, const Index3& lo, const Index3& hi) {
+    return {&h, level, lo, hi, h.cell_centre(level, lo), h.cell_centre(level, hi)};
+}
+
+namespace {
+
+// Does the small lattice face on plane index p of axis a, spanning lattice points
+// (i..i+1) x (j..j+1) in the other two axes, contain the (perturbed) ray?
+bool small_face_claims(const Ray& r, const LatticeBox& b, int a, int64_t p, int64_t i,
+                       int64_t j) {
+    const int ax1 = (a + 1) % 3, ax2 = (a + 2) % 3;
+    Sheared q[4];
+    const int64_t di[4] = {0, 1, 1, 0}, dj[4] = {0, 0, 1, 1};
+    for (int k = 0; k < 4; ++k) {
+        Index3 idx;
+        idx[a] = p;
+        idx[ax1] = i + di[k];
+        idx[ax2] = j + dj[k];
+        q[k] = shear(r, b.h->cell_centre(b.level, idx));
+    }
+    double v;
+    const int s0 = edge_sign(q[0], q[1], v);
+    if (s0 == 0) return false;
+    for (int k = 1; k < 4; ++k) {
+        if (edge_sign(q[k], q[(k + 1) & 3], v) != s0) return false;
+    }
+    return true;
+}
+
+// Among the candidate axes (planes `plane[a]`), the one whose face the ray crosses
+// according to the exact predicate, or -1.
+int resolve_face(const Ray& r, const LatticeBox& b, const bool* candidate, const double* t,
+                 const int64_t* plane) {
+    const Vec3& dx = b.h->level(b.level).dx;
+    for (int a = 0; a < 3; ++a) {
+        if (!candidate[a]) continue;
+        const int ax[2] = {(a + 1) % 3, (a + 2) % 3};
+        int64_t c[2];
+        for (int m = 0; m < 2; ++m) {
+            const int k = ax[m];
+            const double x = r.o[k] + t[a] * r.d[k];
+            const double f = std::floor((x - b.wlo[k]) / dx[k]);
+            const double n = static_cast<double>(b.hi[k] - b.lo[k] - 1);
+            c[m] = b.lo[k] + static_cast<int64_t>(f < 0 ? 0 : (f > n ? n : f));
+        }
+        for (int64_t i = c[0] - 1; i <= c[0] + 1; ++i) {
+            if (i < b.lo[ax[0]] || i > b.hi[ax[0]] - 1) continue;
+            for (int64_t j = c[1] - 1; j <= c[1] + 1; ++j) {
+                if (j < b.lo[ax[1]] || j > b.hi[ax[1]] - 1) continue;
+                if (small_face_claims(r, b, a, plane[a], i, j)) return a;
+            }
+        }
+    }
+    return -1;
+}
+
+inline bool near(double x, double sx, double y, double sy) {
+    return std::fabs(x - y) <= 1e-10 * (sx + sy);
+}
+
+}  // namespace
+
+bool lattice_box_interval(const Ray& r, const LatticeBox& b, double& t_in, double& t_out) {
+    double te[3], tx[3], se[3], sx[3];
+    int64_t pe[3], px[3];
+    bool active[3];
+    t_in = -INFINITY;
+    t_out = INFINITY;
+    int a_in = -1, a_out = -1;
+    for (int k = 0; k < 3; ++k) {
+        active[k] = r.d[k] != 0.0;
+        if (!active[k]) {
+            if (r.o[k] < b.wlo[k] || r.o[k] >= b.whi[k]) return false;
+            continue;
+        }
+        const bool pos = r.d[k] > 0;
+        const double ce = pos ? b.wlo[k] : b.whi[k], cx = pos ? b.whi[k] : b.wlo[k];
+        pe[k] = pos ? b.lo[k] : b.hi[k];
+        px[k] = pos ? b.hi[k] : b.lo[k];
+        te[k] = (ce - r.o[k]) * r.invd[k];
+        tx[k] = (cx - r.o[k]) * r.invd[k];
+        // Size of rounding in t for this plane, generously.
+        se[k] = std::fabs(te[k]) + (std::fabs(ce) + std::fabs(r.o[k])) * std::fabs(r.invd[k]);
+        sx[k] = std::fabs(tx[k]) + (std::fabs(cx) + std::fabs(r.o[k])) * std::fabs(r.invd[k]);
+        if (te[k] > t_in) t_in = te[k], a_in = k;
+        if (tx[k] < t_out) t_out = tx[k], a_out = k;
+    }
+    if (a_in < 0) return false;  // cannot happen: d has a non-zero component
+    if (t_in >= t_out && !near(t_in, se[a_in], t_out, sx[a_out])) return false;
+    // The ray passes near a box edge or corner when two planes give nearly the same t
+    // (entry against entry, exit against exit, or entry against exit for a grazing
+    // ray): then the face is decided with the exact predicate.
+    const bool grazing = near(t_in, se[a_in], t_out, sx[a_out]) || t_in >= t_out;
+    bool cand[3] = {false, false, false};
+    int n = 0;
+    for (int k = 0; k < 3; ++k) {
+        cand[k] = active[k] && near(te[k], se[k], t_in, se[a_in]);
+        n += cand[k] ? 1 : 0;
+    }
+    if (n > 1 || grazing) {
+        const int a = resolve_face(r, b, cand, te, pe);
+        if (a < 0) return false;
+        t_in = te[a];
+    }
+    n = 0;
+    for (int k = 0; k < 3; ++k) {
+        cand[k] = active[k] && near(tx[k], sx[k], t_out, sx[a_out]);
+        n += cand[k] ? 1 : 0;
+    }
+    if (n > 1 || grazing) {
+        const int a = resolve_face(r, b, cand, tx, px);
+        if (a < 0) return false;
+        t_out = tx[a];
+    }
+    return true;
 }
 
 }  // namespace amrstitch

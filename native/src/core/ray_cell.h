@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "core/hierarchy.h"
 #include "core/index_box.h"
 
 namespace amrstitch {
@@ -29,6 +30,43 @@ struct Ray {
 
 // Normalises d, fills invd and the shear frame.
 void finish_ray(Ray& r);
+
+// A point in the ray's shear frame: the ray is the +z axis through (0, 0).
+struct Sheared {
+    double x, y, z;
+};
+
+inline Sheared shear(const Ray& r, const Vec3& p) {
+    const double ax = p[r.kx] - r.o[r.kx], ay = p[r.ky] - r.o[r.ky], az = p[r.kz] - r.o[r.kz];
+    return {ax - r.sx * az, ay - r.sy * az, r.sz * az};
+}
+
+
+// Sign of the 2x2 determinant a.x * b.y - a.y * b.x, exact: the plain products decide
+// unless the difference is close to rounding, then Kahan's FMA form (error below 1.5 ulp
+// of the result, so its sign is the true sign).
+inline double cross2(const Sheared& a, const Sheared& b) {
+    const double p = a.x * b.y, q = a.y * b.x;
+    const double e = p - q;
+    if (std::fabs(e) > 1e-14 * (std::fabs(p) + std::fabs(q))) return e;
+    const double w = b.x * a.y;
+    const double err = std::fma(-b.x, a.y, w);
+    const double f = std::fma(a.x, b.y, -w);
+    return f + err;
+}
+
+// Edge function of the canonical edge a -> b (a has the smaller vertex id) and its sign
+// under the perturbation of the ray by (eps, eps^2): when the value is exactly 0, the
+// perturbed value is cross(b - a, delta) = (b.x - a.x) eps^2 - (b.y - a.y) eps.
+inline int edge_sign(const Sheared& a, const Sheared& b, double& value) {
+    value = cross2(a, b);
+    if (value > 0) return 1;
+    if (value < 0) return -1;
+    const double dy = b.y - a.y, dx = b.x - a.x;
+    if (dy != 0) return dy > 0 ? -1 : 1;
+    if (dx != 0) return dx > 0 ? 1 : -1;
+    return 0;  // edge collapsed to a point in the projection: the triangle is edge-on
+}
 
 // Slab test of the box [lo, hi] (rule 1). t_in/t_out are not clipped to the ray's range.
 inline bool slab(const Ray& r, const Vec3& lo, const Vec3& hi, double& t_in, double& t_out) {
@@ -49,6 +87,24 @@ inline bool slab(const Ray& r, const Vec3& lo, const Vec3& hi, double& t_in, dou
     t_out = b;
     return true;
 }
+
+// A box of lattice points lo..hi (inclusive) of one level: a regular region, a hole or
+// a dual cell. Its faces are unions of lattice-cube faces, and its neighbours (explicit
+// cells) see those small faces. The slab test decides robust cases; where the entry or
+// exit lies within rounding of a box edge or corner (two planes give nearly the same t)
+// the face is chosen with the same exact edge predicates the explicit cells use, on
+// the small faces around the crossing, so both sides agree bit for bit.
+struct LatticeBox {
+    const Hierarchy* h;
+    int level;
+    Index3 lo, hi;  // lattice point indices (cell indices of the level)
+    Vec3 wlo, whi;  // their cell centres: h->cell_centre(level, lo / hi)
+};
+LatticeBox lattice_box(const Hierarchy& h, int level, const Index3& lo, const Index3& hi);
+
+// Entry and exit t of the box (unclipped); t_out < t_in can happen for a ray through an
+// edge (kept as a chaining link). false: the ray misses.
+bool lattice_box_interval(const Ray& r, const LatticeBox& b, double& t_in, double& t_out);
 
 // Corner positions and vertex ids of one general (non-box) cell; corner c sits at cube
 // parameters (c & 1, c >> 1 & 1, c >> 2 & 1).

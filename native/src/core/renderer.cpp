@@ -6,6 +6,8 @@
 #include <mutex>
 #include <stdexcept>
 #include <utility>
+#include <cstdio>
+#include <cstdlib>
 
 #include "core/thread_pool.h"
 
@@ -16,7 +18,7 @@ namespace {
 enum ItemKind : uint8_t { kRegion = 0, kBoxCell = 1, kGeneralCell = 2 };
 
 struct HoleInfo {
-    Vec3 lo, hi;
+    LatticeBox box;
     int x0, y0, x1, y1;
 };
 
@@ -80,10 +82,10 @@ std::vector<int> Renderer::pass_levels(int pass) const {
     return out;
 }
 
-bool Renderer::inside_level0_dual(const Vec3& p) const {
-    // Inside some level-0 lattice cube whose 8 corners are level-0 cells.
+bool Renderer::inside_dual(int level, const Vec3& p) const {
+    // Inside some lattice cube of `level` whose 8 corners are cells of that level.
     const Hierarchy& h = mesh_.hierarchy();
-    const Vec3& dx = h.level(0).dx;
+    const Vec3& dx = h.level(level).dx;
     Index3 i;
     for (int a = 0; a < 3; ++a) {
         const double q = (p[a] - h.origin()[a]) / dx[a] - 0.5;
@@ -92,7 +94,7 @@ bool Renderer::inside_level0_dual(const Vec3& p) const {
     }
     for (int c = 0; c < 8; ++c) {
         const Index3 j{i[0] + (c & 1), i[1] + ((c >> 1) & 1), i[2] + ((c >> 2) & 1)};
-        if (!h.find(0, j).valid()) return false;
+        if (!h.find(level, j).valid()) return false;
     }
     return true;
 }
@@ -160,10 +162,9 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
                 for (uint32_t j = it.hole_begin; j < it.hole_end; ++j) {
                     const IndexBox& hb = r.holes[j - it.hole_begin];
                     HoleInfo& hi = holes[j];
-                    hi.lo = h.cell_centre(r.level, hb.lo);
-                    hi.hi = h.cell_centre(r.level, plus1(hb.hi));
+                    hi.box = lattice_box(h, r.level, hb.lo, plus1(hb.hi));
                     Vec3 hp[8];
-                    box_corners(hi.lo, hi.hi, hp);
+                    box_corners(hi.box.wlo, hi.box.whi, hp);
                     if (!camera_.pixel_bounds(hp, 8, hi.x0, hi.y0, hi.x1, hi.y1)) {
                         hi.x0 = hi.y0 = 0;
                         hi.x1 = hi.y1 = -1;
@@ -235,7 +236,7 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
             const size_t b = start_of[t], e = start_of[t + 1];
             render_tile(items, bins.data() + b, e - b, static_cast<int>(t % ntx),
                         static_cast<int>(t / ntx), pass, scratch[w], result.image.data(),
-                        wstats[w]);
+                        wstats[w], &result.debug_segments);
             const size_t d = ++done;
             if (control) control->progress = static_cast<double>(d) / ntiles;
         },
@@ -253,8 +254,10 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
 
 void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, size_t bin_size,
                            int tile_x, int tile_y, int pass, TileScratch& sc, float* image,
-                           PassStats& stats) const {
-    (void)pass;
+                           PassStats& stats, std::vector<Segment>* debug) const {
+    // A complete pass must cover the level-0 dual box; a partial bottom-up pass (levels
+    // c..L) must cover the dual of its coarsest level c.
+    const int check_level = settings_.order == PassOrder::TopDown ? 0 : finest_ - pass;
     const Hierarchy& h = mesh_.hierarchy();
     const int W = camera_.width(), H = camera_.height();
     const int ts = settings_.tile_size;
@@ -280,6 +283,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                             : LevelStyle{};
         shading.plain_style = shading.style.opacity == 1.0 && shading.style.saturation == 1.0;
     };
+    uint32_t cur_item = 0;
     auto push = [&](uint32_t pixel, double t0, double t1, const Accum& acc) {
         Segment s;
         s.t0 = t0;
@@ -290,11 +294,13 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
         s.E[2] = acc.E[2];
         s.pixel = pixel;
         s.flags = t1 <= t0 ? Segment::kInverted : 0;
+        s.source = cur_item;
         sc.segs.push_back(s);
     };
 
     for (size_t bi = 0; bi < bin_size; ++bi) {
         const Item& it = items[bin[bi]];
+        cur_item = bin[bi];
         const int x0 = std::max(it.x0, px0), x1 = std::min(it.x1, px1);
         const int y0 = std::max(it.y0, py0), y1 = std::min(it.y1, py1);
         if (x0 > x1 || y0 > y1) continue;
@@ -306,8 +312,8 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
             const IndexBox& box = lev.boxes[static_cast<size_t>(r.box)];
             const double* data = h.box_data(l, r.box);
             const int64_t nx = box.extent(0), nxy = box.extent(0) * box.extent(1);
-            const Vec3 lo = h.cell_centre(l, r.cubes.lo);
-            const Vec3 hi = h.cell_centre(l, plus1(r.cubes.hi));
+            const LatticeBox rbox = lattice_box(h, l, r.cubes.lo, plus1(r.cubes.hi));
+            const Vec3& lo = rbox.wlo;
             const Vec3 inv{1.0 / lev.dx[0], 1.0 / lev.dx[1], 1.0 / lev.dx[2]};
             // Holes that can touch this tile's part of the region.
             sc.holes.clear();
@@ -322,7 +328,12 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                     const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
                     const Ray& ray = sc.rays[pix];
                     double ta, tb;
-                    if (!slab(ray, lo, hi, ta, tb)) continue;
+                    if (!lattice_box_interval(ray, rbox, ta, tb)) continue;
+                    if (tb <= ta) {
+                        // Grazed at an edge: a chaining link only.
+                        if (tb >= ray.tmin && ta <= ray.tmax) push(pix, ta, tb, Accum{});
+                        continue;
+                    }
                     ta = std::max(ta, ray.tmin);
                     tb = std::min(tb, ray.tmax);
                     if (!(ta < tb)) continue;
@@ -332,7 +343,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                     for (const void* hp : sc.holes) {
                         const HoleInfo& ho = *static_cast<const HoleInfo*>(hp);
                         double ha, hb;
-                        if (!slab(ray, ho.lo, ho.hi, ha, hb)) continue;
+                        if (!lattice_box_interval(ray, ho.box, ha, hb)) continue;
                         ha = std::max(ha, ta);
                         hb = std::min(hb, tb);
                         if (ha < hb) sc.cuts.emplace_back(ha, hb);
@@ -421,16 +432,23 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                 }
             }
         } else if (it.kind == kBoxCell) {
-            const CellCorners cc = mesh_.corners(cells[it.index]);
-            const Vec3& lo = cc.position[0];
-            const Vec3& hi = cc.position[7];
+            const ExplicitCell& cell = cells[it.index];
+            const CellCorners cc = mesh_.corners(cell);
+            const Index3 cube = mesh_.cube_of(cell);
+            const LatticeBox cbox = lattice_box(h, cell.level, cube, plus1(cube));
+            const Vec3& lo = cbox.wlo;
+            const Vec3& hi = cbox.whi;
             const Vec3 inv{1.0 / (hi[0] - lo[0]), 1.0 / (hi[1] - lo[1]), 1.0 / (hi[2] - lo[2])};
             for (int y = y0; y <= y1; ++y) {
                 for (int x = x0; x <= x1; ++x) {
                     const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
                     const Ray& ray = sc.rays[pix];
                     double ta, tb;
-                    if (!slab(ray, lo, hi, ta, tb)) continue;
+                    if (!lattice_box_interval(ray, cbox, ta, tb)) continue;
+                    if (tb <= ta) {
+                        if (tb >= ray.tmin && ta <= ray.tmax) push(pix, ta, tb, Accum{});
+                        continue;
+                    }
                     ta = std::max(ta, ray.tmin);
                     tb = std::min(tb, ray.tmax);
                     if (!(ta < tb)) continue;
@@ -448,6 +466,15 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                     const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
                     const Ray& ray = sc.rays[pix];
                     const int n = intersect_cell(ray, geo, hits);
+                    if (x == settings_.debug_x && y == settings_.debug_y && std::getenv("AMR_DEBUG")) {
+                        fprintf(stderr, "item %u shape %d removed %d n=%d\n", cur_item,
+                                int(cells[it.index].shape), cells[it.index].removed_at, n);
+                        for (int q = 0; q < 8; ++q)
+                            fprintf(stderr, "  c%d id %u (%.17g %.17g %.17g)\n", q, cc.vertex[q],
+                                    cc.position[q][0], cc.position[q][1], cc.position[q][2]);
+                        for (int q = 0; q < n; ++q)
+                            fprintf(stderr, "  hit %.17g %.17g\n", hits[q].t0, hits[q].t1);
+                    }
                     for (int k = 0; k < n; ++k) {
                         CellHit hit = hits[k];
                         if (hit.t1 <= hit.t0) {
@@ -498,6 +525,11 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
     for (int y = py0; y <= py1; ++y) {
         for (int x = px0; x <= px1; ++x) {
             const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
+            if (x == settings_.debug_x && y == settings_.debug_y) {
+                for (size_t j = i; j < n && sc.segs[j].pixel == pix; ++j) {
+                    debug->push_back(sc.segs[j]);  // only one tile holds this pixel
+                }
+            }
             Accum acc;
             bool broken = false;
             double prev = 0.0;
@@ -512,7 +544,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                         const double tm = 0.5 * (prev + s.t0);
                         const Vec3 p{ray.o[0] + tm * ray.d[0], ray.o[1] + tm * ray.d[1],
                                      ray.o[2] + tm * ray.d[2]};
-                        broken = inside_level0_dual(p);
+                        broken = inside_dual(check_level, p);
                     }
                 }
                 first = false;

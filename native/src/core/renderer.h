@@ -35,6 +35,7 @@ struct RenderSettings {
     int threads = 0;      // 0: all hardware threads
     int tile_size = 32;   // pixels per tile side
     std::array<double, 4> background{0, 0, 0, 0};  // premultiplied RGBA behind the volume
+    int debug_x = -1, debug_y = -1;  // copy this pixel's sorted segments into the result
 };
 
 // Shared with a UI thread: cancel() stops a pass between tiles; progress is the
@@ -45,7 +46,9 @@ struct RenderControl {
 };
 
 struct PassStats {
-    uint64_t unchained_pixels = 0;  // pixels whose segments do not chain inside the domain
+    // Pixels whose sorted segments overlap, or leave a gap inside the dual box of the
+    // pass's coarsest level (the region its cells must tile).
+    uint64_t unchained_pixels = 0;
     uint64_t segments = 0;          // segments created
     uint64_t cells_projected = 0;   // cells (regular cubes + explicit cells) on screen
     uint64_t regions = 0;           // regular regions on screen
@@ -60,6 +63,7 @@ struct PassResult {
     std::vector<int> levels;   // levels this pass shows
     PassStats stats;
     bool complete = true;      // false when cancelled
+    std::vector<Segment> debug_segments;
 };
 
 class Renderer {
@@ -79,8 +83,8 @@ private:
     struct TileScratch;
     void render_tile(const std::vector<Item>& items, const uint32_t* bin, size_t bin_size,
                      int tile_x, int tile_y, int pass, TileScratch& scratch, float* image,
-                     PassStats& stats) const;
-    bool inside_level0_dual(const Vec3& p) const;
+                     PassStats& stats, std::vector<Segment>* debug) const;
+    bool inside_dual(int level, const Vec3& p) const;
 
     const Mesh& mesh_;
     Camera camera_;

@@ -14,6 +14,7 @@ struct Segment {
     double E[3];
     uint32_t pixel;   // index inside the tile
     uint32_t flags;   // kInverted: t1 < t0 from rounding at a grazed edge (kept for chaining)
+    uint32_t source;  // index of the pass item that made it (diagnostics)
     static constexpr uint32_t kInverted = 1;
     double key() const { return t0 < t1 ? t0 : t1; }
 };
