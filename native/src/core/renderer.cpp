@@ -6,8 +6,6 @@
 #include <mutex>
 #include <stdexcept>
 #include <utility>
-#include <cstdio>
-#include <cstdlib>
 
 #include "core/thread_pool.h"
 
@@ -46,6 +44,7 @@ struct Renderer::TileScratch {
     std::vector<Segment> segs;
     std::vector<std::pair<double, double>> cuts;
     std::vector<const void*> holes;
+    std::vector<std::pair<double, int>> nodes;
     size_t max_segs = 0;
     const std::vector<HoleInfo>* hole_table = nullptr;
 };
@@ -250,6 +249,47 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     st.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
+}
+
+// Do the segments [b, e) of one pixel chain into one piece? Every segment is an edge
+// t0 -> t1 between t values; they chain iff every t value is entered as often as it is
+// left, except the first start and the last end. This accepts links of zero or inverted
+// length at grazed edges (their t values come bit-identical from the neighbours) in any
+// order. An unbalanced pair "end, then start" is a gap, a crack only when it lies inside
+// the dual box that the pass must tile; any other imbalance is an overlap.
+bool Renderer::chained(TileScratch& sc, size_t b, size_t e, const Ray& ray, int level) const {
+    auto& nodes = sc.nodes;
+    nodes.clear();
+    for (size_t k = b; k < e; ++k) {
+        nodes.emplace_back(sc.segs[k].t0, -1);
+        nodes.emplace_back(sc.segs[k].t1, +1);
+    }
+    std::sort(nodes.begin(), nodes.end());
+    int prev = 0;  // balance of the previous unbalanced node
+    double prev_t = 0.0;
+    bool seen = false;
+    for (size_t k = 0; k < nodes.size();) {
+        const double t = nodes[k].first;
+        int bal = 0;
+        while (k < nodes.size() && nodes[k].first == t) bal += nodes[k++].second;
+        if (bal == 0) continue;
+        if (bal < -1 || bal > 1) return false;
+        if (!seen) {
+            if (bal != -1) return false;  // an end before any start
+        } else if (bal == prev) {
+            return false;  // two starts or two ends in a row: overlap
+        } else if (bal == -1) {
+            // prev was an end at prev_t: a gap up to t.
+            const double tm = 0.5 * (prev_t + t);
+            const Vec3 p{ray.o[0] + tm * ray.d[0], ray.o[1] + tm * ray.d[1],
+                         ray.o[2] + tm * ray.d[2]};
+            if (inside_dual(level, p)) return false;
+        }
+        seen = true;
+        prev = bal;
+        prev_t = t;
+    }
+    return !seen || prev == 1;
 }
 
 void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, size_t bin_size,
@@ -466,15 +506,6 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                     const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
                     const Ray& ray = sc.rays[pix];
                     const int n = intersect_cell(ray, geo, hits);
-                    if (x == settings_.debug_x && y == settings_.debug_y && std::getenv("AMR_DEBUG")) {
-                        fprintf(stderr, "item %u shape %d removed %d n=%d\n", cur_item,
-                                int(cells[it.index].shape), cells[it.index].removed_at, n);
-                        for (int q = 0; q < 8; ++q)
-                            fprintf(stderr, "  c%d id %u (%.17g %.17g %.17g)\n", q, cc.vertex[q],
-                                    cc.position[q][0], cc.position[q][1], cc.position[q][2]);
-                        for (int q = 0; q < n; ++q)
-                            fprintf(stderr, "  hit %.17g %.17g\n", hits[q].t0, hits[q].t1);
-                    }
                     for (int k = 0; k < n; ++k) {
                         CellHit hit = hits[k];
                         if (hit.t1 <= hit.t0) {
@@ -531,26 +562,12 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                 }
             }
             Accum acc;
-            bool broken = false;
-            double prev = 0.0;
-            bool first = true;
+            const size_t first = i;
             while (i < n && sc.segs[i].pixel == pix) {
                 const Segment& s = sc.segs[i++];
-                if (!first && s.t0 != prev && !broken) {
-                    if (s.t0 < prev) {
-                        broken = true;  // overlap: two cells claim the same piece
-                    } else {
-                        const Ray& ray = sc.rays[pix];
-                        const double tm = 0.5 * (prev + s.t0);
-                        const Vec3 p{ray.o[0] + tm * ray.d[0], ray.o[1] + tm * ray.d[1],
-                                     ray.o[2] + tm * ray.d[2]};
-                        broken = inside_dual(check_level, p);
-                    }
-                }
-                first = false;
-                prev = s.t1;
                 acc.merge(s.T, s.E);
             }
+            const bool broken = i - first > 1 && !chained(sc, first, i, sc.rays[pix], check_level);
             if (broken) ++stats.unchained_pixels;
             float* out = image + (static_cast<size_t>(y) * W + x) * 4;
             out[0] = static_cast<float>(acc.E[0] + acc.T * bg[0]);

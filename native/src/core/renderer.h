@@ -85,6 +85,7 @@ private:
                      int tile_x, int tile_y, int pass, TileScratch& scratch, float* image,
                      PassStats& stats, std::vector<Segment>* debug) const;
     bool inside_dual(int level, const Vec3& p) const;
+    bool chained(TileScratch& sc, size_t b, size_t e, const Ray& ray, int level) const;
 
     const Mesh& mesh_;
     Camera camera_;
