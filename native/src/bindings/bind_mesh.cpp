@@ -94,21 +94,70 @@ eight vertex references. The interpolant is continuous across every level bounda
                  d["pyramid"] = c.pyramids;
                  d["tetrahedron"] = c.tetrahedra;
                  d["other"] = c.other;
+                 d["folded_cubes_split"] = c.folded_cubes_split;
                  return d;
              })
         .def("volume", &Mesh::volume, py::call_guard<py::gil_scoped_release>())
         .def(
             "jacobian_range",
-            [](const Mesh& mesh) {
+            [](const Mesh& mesh, bool boundary) {
                 std::array<double, 2> r;
                 {
                     py::gil_scoped_release release;
-                    r = mesh.jacobian_range();
+                    r = mesh.jacobian_range(boundary);
                 }
                 return py::make_tuple(r[0], r[1]);
             },
-            "(min, max) Jacobian determinant over interior Gauss points of the stitch and "
-            "border cells, in units of the cell volume of their level.")
+            py::arg("boundary") = false,
+            "(min, max) Jacobian determinant of the stitch and border cells, in units of the "
+            "cell volume of their level, over interior Gauss points (or, with boundary=True, "
+            "a 5x5x5 grid that includes corners, edges and faces).")
+        .def(
+            "_explicit_cells_at",
+            [](const Mesh& mesh, double x, double y, double z) {
+                py::list out;
+                for (size_t n : mesh.explicit_cells_at({x, y, z})) {
+                    const ExplicitCell& c = mesh.explicit_cells()[n];
+                    const CellCorners cc = mesh.corners(c);
+                    const Index3 cube = mesh.cube_of(c);
+                    py::list pos;
+                    for (const Vec3& p : cc.position) pos.append(py::make_tuple(p[0], p[1], p[2]));
+                    out.append(py::dict(py::arg("level") = c.level,
+                                        py::arg("cube") = py::make_tuple(cube[0], cube[1], cube[2]),
+                                        py::arg("shape") = static_cast<int>(c.shape),
+                                        py::arg("split") = c.split, py::arg("vertex") = c.vertex,
+                                        py::arg("position") = pos));
+                }
+                return out;
+            },
+            "Diagnostics: the explicit cells holding one point, with their corners.")
+        .def(
+            "_explicit_cell_arrays",
+            [](const Mesh& mesh) {
+                const auto& cells = mesh.explicit_cells();
+                const py::ssize_t n = static_cast<py::ssize_t>(cells.size());
+                py::array_t<double> pos({n, py::ssize_t(8), py::ssize_t(3)});
+                py::array_t<int64_t> info({n, py::ssize_t(7)});
+                auto p = pos.mutable_unchecked<3>();
+                auto q = info.mutable_unchecked<2>();
+                for (py::ssize_t i = 0; i < n; ++i) {
+                    const ExplicitCell& c = cells[static_cast<size_t>(i)];
+                    const CellCorners cc = mesh.corners(c);
+                    const Index3 cube = mesh.cube_of(c);
+                    for (py::ssize_t k = 0; k < 8; ++k)
+                        for (py::ssize_t a = 0; a < 3; ++a)
+                            p(i, k, a) =
+                                cc.position[static_cast<size_t>(k)][static_cast<size_t>(a)];
+                    q(i, 0) = c.level;
+                    q(i, 1) = static_cast<int64_t>(c.shape);
+                    q(i, 2) = c.split;
+                    q(i, 3) = c.removed_at;
+                    for (int a = 0; a < 3; ++a) q(i, 4 + a) = cube[static_cast<size_t>(a)];
+                }
+                return py::make_tuple(pos, info);
+            },
+            "Diagnostics: corner positions (N, 8, 3) and (level, shape, split, removed_at, "
+            "cube) of every explicit cell.")
         .def_property_readonly("memory_bytes", &Mesh::memory_bytes)
         .def_property_readonly("num_explicit_cells",
                                [](const Mesh& mesh) { return mesh.explicit_cells().size(); })

@@ -189,11 +189,108 @@ void Mesh::emit_shell_cube(int l, int b, const Index3& cube) {
     cell.removed_at = any_covered ? l + 1 : kForever;
     int& radius = search_radius_[static_cast<size_t>(l)];
     radius = std::max(radius, static_cast<int>(std::ceil(displacement)) + 1);
-    cells_.push_back(cell);
+    if (cell.shape != CellShape::DualHex && folds(cell)) {
+        emit_split(cell, cube);
+    } else {
+        cells_.push_back(cell);
+    }
+}
+
+bool Mesh::folds(const ExplicitCell& cell) const {
+    const CellCorners cc = corners(cell);
+    const Vec3& dx = hierarchy_->level(cell.level).dx;
+    const double tol = -1e-9 * dx[0] * dx[1] * dx[2];
+    for (int k = 0; k <= 2; ++k)
+        for (int j = 0; j <= 2; ++j)
+            for (int i = 0; i <= 2; ++i) {
+                const Vec3 t{0.5 * i, 0.5 * j, 0.5 * k};
+                if (trilinear_jacobian(cc.position, t).det() < tol) return true;
+            }
+    return false;
+}
+
+void Mesh::emit_split(const ExplicitCell& cell, const Index3& cube) {
+    ++folded_cubes_;
+    const CellCorners cc = corners(cell);
+    // The six faces as (s, t) corner quadruples, ordered so that s, t and the direction
+    // towards the apex form a right-handed frame like the cube's (u, v, w).
+    static constexpr int kFaces[6][4] = {{0, 2, 4, 6}, {1, 5, 3, 7}, {0, 4, 1, 5},
+                                         {2, 3, 6, 7}, {0, 1, 2, 3}, {4, 6, 5, 7}};
+    std::vector<std::array<int, 4>> faces;
+    for (const auto& f : kFaces) {
+        std::array<uint32_t, 4> ids;
+        for (size_t n = 0; n < 4; ++n) ids[n] = cell.vertex[static_cast<size_t>(f[n])];
+        std::sort(ids.begin(), ids.end());
+        if (std::unique(ids.begin(), ids.end()) - ids.begin() < 3) continue;  // no area
+        faces.push_back({f[0], f[1], f[2], f[3]});
+    }
+    // The apex must see every face from inside. Try points of the cube's own map and
+    // keep the one whose worst piece has the largest Jacobian.
+    const Vec3& dx = hierarchy_->level(cell.level).dx;
+    const double unit = dx[0] * dx[1] * dx[2];
+    auto worst_jacobian = [&](const Vec3& q) {
+        double worst = std::numeric_limits<double>::infinity();
+        for (const auto& f : faces) {
+            std::array<Vec3, 8> p;
+            for (size_t n = 0; n < 4; ++n) p[n] = cc.position[static_cast<size_t>(f[n])];
+            for (size_t n = 4; n < 8; ++n) p[n] = q;
+            for (double h : {0.05, 0.5, 0.95})
+                for (double t : {0.0, 0.5, 1.0})
+                    for (double u : {0.0, 0.5, 1.0}) {
+                        worst = std::min(worst, trilinear_jacobian(p, {u, t, h}).det() / unit);
+                    }
+        }
+        return worst;
+    };
+    Vec3 best_t{0.5, 0.5, 0.5};
+    double best = -std::numeric_limits<double>::infinity();
+    for (int k = 1; k <= 7; ++k)
+        for (int j = 1; j <= 7; ++j)
+            for (int i = 1; i <= 7; ++i) {
+                const Vec3 t{i / 8.0, j / 8.0, k / 8.0};
+                const double score = worst_jacobian(trilinear_position(cc.position, t));
+                if (score > best) {
+                    best = score;
+                    best_t = t;
+                }
+            }
+    if (!(best > 0)) {
+        throw HierarchyError(hierarchy_->source() + ": level " + std::to_string(cell.level) +
+                             ": cannot build a valid stitch cell at lattice cube (" +
+                             std::to_string(cube[0]) + "," + std::to_string(cube[1]) + "," +
+                             std::to_string(cube[2]) + ")");
+    }
+    // Value and position of the apex come from the same trilinear weights, so a field
+    // linear in space stays exactly linear.
+    const Apex apex{trilinear_position(cc.position, best_t), trilinear_value(cc.value, best_t),
+                    cube};
+    const uint32_t q = static_cast<uint32_t>(vertices_.size());
+    vertices_.push_back({-1, static_cast<int32_t>(apexes_.size()), 0});
+    apexes_.push_back(apex);
+    for (const auto& f : faces) {
+        ExplicitCell piece = cell;
+        piece.split = true;
+        piece.vertex = {cell.vertex[static_cast<size_t>(f[0])],
+                        cell.vertex[static_cast<size_t>(f[1])],
+                        cell.vertex[static_cast<size_t>(f[2])],
+                        cell.vertex[static_cast<size_t>(f[3])],
+                        q,
+                        q,
+                        q,
+                        q};
+        std::array<uint32_t, 4> ids = {piece.vertex[0], piece.vertex[1], piece.vertex[2],
+                                       piece.vertex[3]};
+        std::sort(ids.begin(), ids.end());
+        piece.shape = std::unique(ids.begin(), ids.end()) - ids.begin() == 4
+                          ? CellShape::Pyramid
+                          : CellShape::Tetrahedron;
+        cells_.push_back(piece);
+    }
 }
 
 Vec3 Mesh::vertex_position(uint32_t v) const {
     const Vertex& vx = vertices_[v];
+    if (vx.level < 0) return apexes_[static_cast<size_t>(vx.box)].position;
     const IndexBox& box = hierarchy_->level(vx.level).boxes[static_cast<size_t>(vx.box)];
     const int64_t off = vx.offset, nx = box.extent(0), ny = box.extent(1);
     const Index3 p{box.lo[0] + off % nx, box.lo[1] + (off / nx) % ny, box.lo[2] + off / (nx * ny)};
@@ -202,6 +299,7 @@ Vec3 Mesh::vertex_position(uint32_t v) const {
 
 double Mesh::vertex_value(uint32_t v) const {
     const Vertex& vx = vertices_[v];
+    if (vx.level < 0) return apexes_[static_cast<size_t>(vx.box)].value;
     return hierarchy_->box_data(vx.level, vx.box)[vx.offset];
 }
 
@@ -216,6 +314,7 @@ CellCorners Mesh::corners(const ExplicitCell& cell) const {
 }
 
 Index3 Mesh::cube_of(const ExplicitCell& cell) const {
+    if (cell.split) return apexes_[static_cast<size_t>(vertices_[cell.vertex[4]].box)].cube;
     for (size_t c = 0; c < 8; ++c) {
         const Vertex& vx = vertices_[cell.vertex[c]];
         if (vx.level != cell.level) continue;
@@ -292,21 +391,31 @@ int Mesh::locate_explicit(int l, const Vec3& p, double* value, bool count_all) c
                 if (key < 0) continue;
                 auto it = std::lower_bound(keys.begin(), keys.end(), key,
                                            [](const CellKey& a, int64_t kk) { return a.key < kk; });
-                if (it == keys.end() || it->key != key) continue;
-                const CellCorners cc = corners(cells_[it->cell]);
-                Vec3 t{0.5, 0.5, 0.5};
-                if (!invert_trilinear(cc.position, p, t)) continue;
-                bool inside = true;
-                for (int a = 0; a < 3; ++a) inside = inside && t[a] >= -kTol && t[a] <= 1 + kTol;
-                if (!inside) continue;
-                if (found == 0 && value) {
-                    for (double& x : t) x = std::min(1.0, std::max(0.0, x));
-                    *value = trilinear_value(cc.value, t);
+                // A split cube has several pieces under one key.
+                for (; it != keys.end() && it->key == key; ++it) {
+                    const CellCorners cc = corners(cells_[it->cell]);
+                    Vec3 t{0.5, 0.5, 0.5};
+                    if (!locate_in_cell(cc.position, p, t, kTol)) continue;
+                    if (found == 0 && value) {
+                        for (double& x : t) x = std::min(1.0, std::max(0.0, x));
+                        *value = trilinear_value(cc.value, t);
+                    }
+                    ++found;
+                    if (!count_all) return found;
                 }
-                ++found;
-                if (!count_all) return found;
             }
     return found;
+}
+
+std::vector<size_t> Mesh::explicit_cells_at(const Vec3& p) const {
+    std::vector<size_t> out;
+    for (size_t n = 0; n < cells_.size(); ++n) {
+        if (cells_[n].removed_at != kForever) continue;
+        const CellCorners cc = corners(cells_[n]);
+        Vec3 t{0.5, 0.5, 0.5};
+        if (locate_in_cell(cc.position, p, t, 0.0)) out.push_back(n);
+    }
+    return out;
 }
 
 double Mesh::sample(const Vec3& p) const {
@@ -320,13 +429,27 @@ double Mesh::sample(const Vec3& p) const {
             c[a] = static_cast<int64_t>(std::floor(x));
             t[a] = x - static_cast<double>(c[a]);
         }
-        int box = -1;
-        if (regular_cube(l, c, box)) {
+        // A point on a lattice plane belongs to the cubes on both sides; the one below may
+        // be the only one there (the outermost cell centres of a box).
+        int on_plane = 0;
+        for (int a = 0; a < 3; ++a) on_plane |= (t[a] < 1e-9) << a;
+        for (int variant = 0; variant < 8; ++variant) {
+            if ((variant & on_plane) != variant) continue;
+            Index3 cv = c;
+            Vec3 tv = t;
+            for (int a = 0; a < 3; ++a) {
+                if (variant & (1 << a)) {
+                    cv[a] -= 1;
+                    tv[a] = std::min(1.0, tv[a] + 1.0);
+                }
+            }
+            int box = -1;
+            if (!regular_cube(l, cv, box)) continue;
             const IndexBox& b = lev.boxes[static_cast<size_t>(box)];
             const double* data = hierarchy_->box_data(l, box);
             std::array<double, 8> v;
-            for (size_t n = 0; n < 8; ++n) v[n] = data[b.flat_offset(add(c, kCornerOffset[n]))];
-            return trilinear_value(v, t);
+            for (size_t n = 0; n < 8; ++n) v[n] = data[b.flat_offset(add(cv, kCornerOffset[n]))];
+            return trilinear_value(v, tv);
         }
         double value = 0;
         if (locate_explicit(l, p, &value, false) > 0) return value;
@@ -352,6 +475,7 @@ int Mesh::containing_cells(const Vec3& p) const {
 
 CellCounts Mesh::counts() const {
     CellCounts n;
+    n.folded_cubes_split = folded_cubes_;
     for (const RegularRegion& r : regions_) {
         n.dual_hexahedra += static_cast<size_t>(r.cubes.num_cells() - union_cells(r.holes));
     }
@@ -382,7 +506,7 @@ CellCounts Mesh::counts() const {
 }
 
 double Mesh::volume() const {
-    double v = 0;
+    long double v = 0;  // many small terms: keep the sum exact to ~1e-15
     for (const RegularRegion& r : regions_) {
         const Vec3& dx = hierarchy_->level(r.level).dx;
         v +=
@@ -397,12 +521,13 @@ double Mesh::volume() const {
             for (double vv : g)
                 for (double u : g) v += 0.125 * trilinear_jacobian(cc.position, {u, vv, w}).det();
     }
-    return v;
+    return static_cast<double>(v);
 }
 
-std::array<double, 2> Mesh::jacobian_range() const {
+std::array<double, 2> Mesh::jacobian_range(bool boundary) const {
     const double s = 0.5 * std::sqrt(0.6);
-    const double g[3] = {0.5 - s, 0.5, 0.5 + s};
+    const std::vector<double> g = boundary ? std::vector<double>{0.0, 0.25, 0.5, 0.75, 1.0}
+                                           : std::vector<double>{0.5 - s, 0.5, 0.5 + s};
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     for (const ExplicitCell& c : cells_) {
         if (c.removed_at != kForever) continue;
@@ -423,7 +548,8 @@ std::array<double, 2> Mesh::jacobian_range() const {
 size_t Mesh::memory_bytes() const {
     size_t bytes = sizeof(Mesh) + regions_.capacity() * sizeof(RegularRegion) +
                    cells_.capacity() * sizeof(ExplicitCell) +
-                   vertices_.capacity() * sizeof(Vertex) + search_radius_.capacity() * sizeof(int);
+                   vertices_.capacity() * sizeof(Vertex) + apexes_.capacity() * sizeof(Apex) +
+                   search_radius_.capacity() * sizeof(int);
     for (const RegularRegion& r : regions_) bytes += r.holes.capacity() * sizeof(IndexBox);
     for (const auto& v : lookup_) bytes += v.capacity() * sizeof(CellKey);
     return bytes;

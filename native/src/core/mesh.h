@@ -40,6 +40,13 @@ enum class CellShape : uint8_t {
     Other = 5,        // 7 distinct corners (concave corners of a union of boxes) or rarer
 };
 
+// Where the trilinear map of a collapsed cube folds (a convex corner of a fine box at
+// ratio >= 3 pulls one corner so far in that the Jacobian turns negative there), the
+// cube is split into one pyramid per non-degenerate face, all sharing the cube's
+// centre as apex. Each piece is itself a collapsed cube (its top face is the apex), so
+// faces, continuity with neighbours (the outer faces are unchanged) and linear
+// reproduction are kept. Such pieces carry `split = true`.
+
 struct RegularRegion {
     int level = 0;
     int box = 0;
@@ -52,11 +59,13 @@ struct ExplicitCell {
     int16_t level = 0;
     CellShape shape = CellShape::DualHex;
     int32_t removed_at = kForever;
+    bool split = false;  // a piece of a folded cube; vertex[4..7] is the apex
 };
 
 struct CellCounts {
     size_t dual_hexahedra = 0;  // regular dual cells, implicit and explicit
     size_t hexahedra = 0, prisms = 0, pyramids = 0, tetrahedra = 0, other = 0;
+    size_t folded_cubes_split = 0;  // cubes replaced by face pyramids (their pieces are counted)
 };
 
 // Geometry of one cell, resolved for computation.
@@ -91,17 +100,26 @@ class Mesh {
     double volume() const;      // complete mesh only
     // Smallest and largest Jacobian determinant over interior Gauss points of every
     // explicit complete-mesh cell, relative to the cell's level cell volume.
-    std::array<double, 2> jacobian_range() const;
+    // With `boundary`, the sample points include the cells' corners, edges and faces.
+    std::array<double, 2> jacobian_range(bool boundary = false) const;
     size_t memory_bytes() const;
+
+    // Explicit complete-mesh cells holding p (for diagnostics): indices into explicit_cells().
+    std::vector<size_t> explicit_cells_at(const Vec3& p) const;
 
     // Lattice cube (lower corner) of an explicit cell, derived from a real corner.
     Index3 cube_of(const ExplicitCell& cell) const;
 
   private:
     struct Vertex {
-        int32_t level;
+        int32_t level;  // -1: an apex of a split cube, `box` indexes apexes_
         int32_t box;
         uint32_t offset;  // inside the box's x-fastest array
+    };
+    struct Apex {
+        Vec3 position;
+        double value;
+        Index3 cube;  // the lattice cube that was split
     };
     struct CellKey {
         int64_t key;
@@ -111,6 +129,8 @@ class Mesh {
     uint32_t vertex_id(int level, const CellRef& ref);
     void build_level(int l);
     void emit_shell_cube(int l, int b, const Index3& cube);
+    bool folds(const ExplicitCell& cell) const;
+    void emit_split(const ExplicitCell& cell, const Index3& cube);
     bool covered(int l, const Index3& p) const;
     // Finest cell at level <= l holding the centre of lattice point p of level l.
     bool representative(int l, const Index3& p, int& rep_level, CellRef& ref) const;
@@ -124,6 +144,8 @@ class Mesh {
     std::vector<RegularRegion> regions_;
     std::vector<ExplicitCell> cells_;
     std::vector<Vertex> vertices_;
+    std::vector<Apex> apexes_;
+    size_t folded_cubes_ = 0;
     std::unordered_map<size_t, uint32_t> vertex_map_;  // value index -> id, during build
     std::vector<int> search_radius_;  // per level, in lattice cubes, for point location
     // Built on first use by sample()/containing_cells() only.

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "core/index_box.h"
 
@@ -90,6 +91,46 @@ inline bool invert_trilinear(const std::array<Vec3, 8>& pos, const Vec3& p, Vec3
     double err = 0;
     for (int a = 0; a < 3; ++a) err = std::max(err, std::abs(x[a] - p[a]));
     return err <= 1e-11 * scale;
+}
+
+// Point location in one cell: Newton from the best of a coarse grid of starting
+// parameters, so strongly deformed (collapsed) cells are handled too. True when p lies in
+// the cell (parameters within [-tol, 1 + tol]); t then holds them.
+inline bool locate_in_cell(const std::array<Vec3, 8>& pos, const Vec3& p, Vec3& t,
+                           double tol = 1e-10) {
+    // Cheap rejection: the cell lies inside the bounding box of its corners.
+    for (int a = 0; a < 3; ++a) {
+        double lo = pos[0][a], hi = pos[0][a];
+        for (const Vec3& c : pos) {
+            lo = std::min(lo, c[a]);
+            hi = std::max(hi, c[a]);
+        }
+        const double slack = tol * (hi - lo);
+        if (p[a] < lo - slack || p[a] > hi + slack) return false;
+    }
+    double best = std::numeric_limits<double>::infinity();
+    // Interior starting points only: a collapsed cube's Jacobian vanishes on its boundary.
+    constexpr int kGrid = 5;
+    for (int k = 0; k < kGrid; ++k)
+        for (int j = 0; j < kGrid; ++j)
+            for (int i = 0; i < kGrid; ++i) {
+                const Vec3 g{(i + 0.5) / kGrid, (j + 0.5) / kGrid, (k + 0.5) / kGrid};
+                const Vec3 x = trilinear_position(pos, g);
+                const double d = (x[0] - p[0]) * (x[0] - p[0]) + (x[1] - p[1]) * (x[1] - p[1]) +
+                                 (x[2] - p[2]) * (x[2] - p[2]);
+                if (d < best) {
+                    best = d;
+                    t = g;
+                }
+            }
+    if (!invert_trilinear(pos, p, t)) {
+        t = {0.5, 0.5, 0.5};
+        if (!invert_trilinear(pos, p, t)) return false;
+    }
+    for (int a = 0; a < 3; ++a) {
+        if (!(t[a] >= -tol && t[a] <= 1 + tol)) return false;
+    }
+    return true;
 }
 
 }  // namespace amrstitch
