@@ -14,6 +14,7 @@ from test_render_cases import (
     two_level,
 )
 
+import amr_cases
 import amrstitch
 
 A = 0.3  # slab opacity per world unit
@@ -103,3 +104,21 @@ def test_ten_levels():
         assert p.stats["unchained_pixels"] == 0
     expect = 1 - (1 - A) ** chord_lengths(cam, lo, hi)
     np.testing.assert_allclose(passes[-1].image[..., 3], expect, atol=2e-6)
+
+
+@pytest.mark.parametrize("name", amr_cases.CASES)
+def test_mesh_cases_chained(name):
+    """The lead's transition cases (L-shapes at ratios 2-4, mixed ratios, boxes touching
+    by faces, edges and corners, boxes at the domain boundary, deep nesting)."""
+    uniform = name != "boundary"  # there fine cells stick out of the level-0 dual box
+    field = (lambda x, y, z: 0 * x + 1.0) if uniform else amr_cases.smooth_field
+    h = amr_cases.case(name, field=field)
+    mesh = amrstitch.Mesh(h)
+    lo, hi = dual_box(h)
+    for cname, cam in cameras(lo, hi, size=20).items():
+        passes = list(amrstitch.render(mesh, cam, constant_tf(A)))
+        for p in passes:
+            assert p.stats["unchained_pixels"] == 0, (name, cname, p.levels)
+        if uniform:
+            expect = 1 - (1 - A) ** chord_lengths(cam, lo, hi)
+            np.testing.assert_allclose(passes[-1].image[..., 3], expect, atol=2e-6)
