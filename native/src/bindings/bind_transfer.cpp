@@ -12,12 +12,12 @@ void bind_transfer(py::module_& m) {
     py::class_<TransferFunction>(m, "TransferFunction", R"doc(
 Base transfer function: an (K, 4) RGBA table sampled evenly over [vmin, vmax] (scale
 "linear") or over [log10 vmin, log10 vmax] (scale "log"), linearly interpolated and
-clamped outside. Alpha a is the opacity of a slab one world unit thick (extinction
-tau = -ln(1 - a)); colours are straight (not premultiplied) emission colours.
+clamped outside. Alpha a is the opacity of a slab `unit` world units thick (default 1;
+extinction tau = -ln(1 - a) / unit); colours are straight (not premultiplied) emission colours.
 NaN data values are transparent.
 )doc")
         .def(py::init([](py::array_t<double, py::array::c_style | py::array::forcecast> rgba,
-                         double vmin, double vmax, const std::string& scale) {
+                         double vmin, double vmax, const std::string& scale, double unit) {
                  if (rgba.ndim() != 2 || rgba.shape(1) != 4 || rgba.shape(0) < 1) {
                      throw py::value_error("rgba must have shape (K, 4) with K >= 1");
                  }
@@ -29,9 +29,12 @@ NaN data values are transparent.
                  for (py::ssize_t i = 0; i < rgba.shape(0); ++i) {
                      for (int k = 0; k < 4; ++k) t[static_cast<size_t>(i)][k] = r(i, k);
                  }
-                 return TransferFunction(std::move(t), vmin, vmax, scale == "log");
+                 return TransferFunction(std::move(t), vmin, vmax, scale == "log", unit);
              }),
-             py::arg("rgba"), py::arg("vmin"), py::arg("vmax"), py::arg("scale") = "linear")
+             py::arg("rgba"), py::arg("vmin"), py::arg("vmax"), py::arg("scale") = "linear",
+             py::arg("unit") = 1.0)
+        .def_property_readonly("unit", &TransferFunction::unit,
+                               "World length that alpha refers to (slab thickness).")
         .def_property_readonly("vmin", &TransferFunction::vmin)
         .def_property_readonly("vmax", &TransferFunction::vmax)
         .def_property_readonly("scale", [](const TransferFunction& tf) {

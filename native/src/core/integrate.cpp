@@ -71,7 +71,7 @@ void integrate_cell(const Ray& r, const CellHit& hit, const Vec3* position, cons
             for (double& q : s) q = clamp01(q);
         }
         sh.shade(trilinear(value, s[0], s[1], s[2]), c);
-        acc.sample(c, ds);
+        acc.sample(c, ds * sh.inv_unit);
     }
 }
 

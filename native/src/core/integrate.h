@@ -23,6 +23,7 @@ struct Shading {
     bool plain_style = true;  // style is identity: skip the level transform
     int samples = 2;
     Mapping mapping = Mapping::Linear;
+    double inv_unit = 1.0;  // 1 / tf->unit(): ds in units of the opacity's slab
 
     inline void shade(double value, double c[4]) const {
         tf->lookup(value, c);
@@ -54,7 +55,7 @@ inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, co
         const double u1 = (r.o[1] + t * r.d[1] - lo[1]) * inv[1];
         const double u2 = (r.o[2] + t * r.d[2] - lo[2]) * inv[2];
         sh.shade(trilinear(v, u0, u1, u2), c);
-        acc.sample(c, ds);
+        acc.sample(c, ds * sh.inv_unit);
     }
 }
 

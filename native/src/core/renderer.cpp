@@ -317,6 +317,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
     shading.tf = &tf_;
     shading.samples = settings_.samples_per_cell;
     shading.mapping = settings_.mapping;
+    shading.inv_unit = 1.0 / tf_.unit();
     auto set_level = [&](int l) {
         shading.style = static_cast<size_t>(l) < settings_.levels.size()
                             ? settings_.levels[static_cast<size_t>(l)]

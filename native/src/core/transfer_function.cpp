@@ -6,8 +6,11 @@
 namespace amrstitch {
 
 TransferFunction::TransferFunction(std::vector<std::array<double, 4>> rgba, double vmin,
-                                   double vmax, bool log_scale)
-    : table_(std::move(rgba)), vmin_(vmin), vmax_(vmax), log_(log_scale) {
+                                   double vmax, bool log_scale, double unit)
+    : table_(std::move(rgba)), vmin_(vmin), vmax_(vmax), log_(log_scale), unit_(unit) {
+    if (!(unit > 0) || !std::isfinite(unit)) {
+        throw std::invalid_argument("transfer function: unit must be positive and finite");
+    }
     if (table_.empty()) throw std::invalid_argument("transfer function: empty rgba table");
     for (size_t i = 0; i < table_.size(); ++i) {
         const auto& e = table_[i];

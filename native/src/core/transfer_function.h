@@ -1,7 +1,7 @@
 // The base transfer function (DESIGN.md section 6, paper section 7): an RGBA table sampled
 // evenly over [vmin, vmax] (or over [log10 vmin, log10 vmax]), linearly interpolated and
 // clamped outside. Alpha a is the opacity of a slab one world unit thick, so the
-// extinction is tau = -ln(1 - a) (paper equation 5) and the emission C * tau.
+// extinction is tau = -ln(1 - a) per unit length (`unit`, default 1) (paper equation 5) and the emission C * tau.
 // NaN data ("no data") is transparent.
 #pragma once
 
@@ -21,13 +21,16 @@ struct LevelStyle {
 
 class TransferFunction {
 public:
+    // unit: the world length that alpha refers to (1 world unit by default); scaling a
+    // scene and its unit together leaves the image unchanged.
     TransferFunction(std::vector<std::array<double, 4>> rgba, double vmin, double vmax,
-                     bool log_scale);
+                     bool log_scale, double unit = 1.0);
 
     const std::vector<std::array<double, 4>>& table() const { return table_; }
     double vmin() const { return vmin_; }
     double vmax() const { return vmax_; }
     bool log_scale() const { return log_; }
+    double unit() const { return unit_; }
 
     // Interpolated straight (not premultiplied) colour and alpha at a data value.
     inline void lookup(double value, double out[4]) const {
@@ -71,6 +74,7 @@ private:
     std::vector<std::array<double, 4>> table_;
     double vmin_, vmax_;
     bool log_;
+    double unit_ = 1.0;
     double x0_ = 0, scale_ = 0, last_ = 0;
 };
 
