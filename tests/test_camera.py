@@ -34,9 +34,7 @@ def test_orthographic_projects_known_points():
     cam = amrstitch.Camera.orthographic((0, -10, 0), (0, 0, 0), (0, 0, 1), 4.0, W, H)
     # Looking along +y with z up: right is +x. Height 4 -> width 8.
     pts = np.array([[0, 3, 0], [4, 7, 2], [-4, 0, -2], [1, 100, 1]])
-    np.testing.assert_allclose(
-        cam.project(pts), [[20, 10], [40, 0], [0, 20], [25, 5]], atol=1e-9
-    )
+    np.testing.assert_allclose(cam.project(pts), [[20, 10], [40, 0], [0, 20], [25, 5]], atol=1e-9)
     assert cam.is_orthographic
 
 

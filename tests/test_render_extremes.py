@@ -26,7 +26,9 @@ def check_image(img):
 def test_uniform_slab_matches_exp_tau_l():
     # One box, values 1, alpha a per unit: every axis-aligned ray through the dual box
     # (length 7) has transparency (1 - a)^7 = exp(-tau * 7).
-    h = amrstitch.Hierarchy.from_arrays((0, 0, 0), 1.0, [], [(0, (0, 0, 0), (7, 7, 7), np.ones((8, 8, 8)))])
+    h = amrstitch.Hierarchy.from_arrays(
+        (0, 0, 0), 1.0, [], [(0, (0, 0, 0), (7, 7, 7), np.ones((8, 8, 8)))]
+    )
     mesh = amrstitch.Mesh(h)
     for a in (0.01, 0.5, 0.99):
         cam = amrstitch.Camera.orthographic((4, 4, 30), (4, 4, 0), (0, 1, 0), 6.0, 12, 12)
@@ -77,7 +79,10 @@ def test_cell_size_invariance(scale):
 def test_huge_value_range_log_scale():
     rng = np.random.default_rng(5)
     exps = rng.uniform(-30, 30, (8, 8, 8))
-    boxes = [(0, (0, 0, 0), (7, 7, 7), 10.0**exps), (1, (4, 4, 4), (9, 9, 9), 10.0 ** rng.uniform(-30, 30, (6, 6, 6)))]
+    boxes = [
+        (0, (0, 0, 0), (7, 7, 7), 10.0**exps),
+        (1, (4, 4, 4), (9, 9, 9), 10.0 ** rng.uniform(-30, 30, (6, 6, 6))),
+    ]
     h = amrstitch.Hierarchy.from_arrays((0, 0, 0), 1.0, [2], boxes)
     tf = ramp_tf(1e-30, 1e30, scale="log")
     out = amrstitch.render_image(amrstitch.Mesh(h), view(h), tf)
@@ -91,14 +96,18 @@ def test_nan_data_is_transparent():
     d0[2:4, 1:6, 3] = np.nan
     d1 = rng.random((6, 6, 6))
     d1[0, :, :] = np.nan
-    h = amrstitch.Hierarchy.from_arrays((0, 0, 0), 1.0, [2], [(0, (0, 0, 0), (7, 7, 7), d0), (1, (4, 4, 4), (9, 9, 9), d1)])
+    h = amrstitch.Hierarchy.from_arrays(
+        (0, 0, 0), 1.0, [2], [(0, (0, 0, 0), (7, 7, 7), d0), (1, (4, 4, 4), (9, 9, 9), d1)]
+    )
     mesh = amrstitch.Mesh(h)
     out = amrstitch.render_image(mesh, view(h), ramp_tf())
     check_image(out.image)
     clean = amrstitch.render_image(amrstitch.Mesh(two_level()), view(h), ramp_tf()).image
     assert out.image[..., 3].sum() < clean[..., 3].sum() * 1.5
     # All-NaN: fully transparent.
-    nan_h = amrstitch.Hierarchy.from_arrays((0, 0, 0), 1.0, [], [(0, (0, 0, 0), (3, 3, 3), np.full((4, 4, 4), np.nan))])
+    nan_h = amrstitch.Hierarchy.from_arrays(
+        (0, 0, 0), 1.0, [], [(0, (0, 0, 0), (3, 3, 3), np.full((4, 4, 4), np.nan))]
+    )
     assert (amrstitch.render_image(amrstitch.Mesh(nan_h), view(nan_h), ramp_tf()).image == 0).all()
 
 

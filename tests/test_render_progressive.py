@@ -43,7 +43,9 @@ def test_level_weights():
     _, mesh, cam = setup()
     tf = ramp_tf()
     base = amrstitch.render_image(mesh, cam, tf).image
-    ones = amrstitch.render_image(mesh, cam, tf, level_opacity=[1, 1, 1], level_saturation=[1, 1, 1])
+    ones = amrstitch.render_image(
+        mesh, cam, tf, level_opacity=[1, 1, 1], level_saturation=[1, 1, 1]
+    )
     assert np.array_equal(ones.image, base)  # weights of 1: the base function, bit for bit
     # Opacity 0 on levels 0 and 1 leaves exactly the finest level's cells of the complete
     # mesh, which is what bottom-up's first pass renders.

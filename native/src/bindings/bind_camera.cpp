@@ -17,8 +17,8 @@ Vec3 vec3(const std::vector<double>& v, const char* what) {
 Mat4 mat4(const py::object& obj, const char* what) {
     // Accepts numpy arrays, nested sequences and Blender's mathutils.Matrix (a sequence).
     py::module_ np = py::module_::import("numpy");
-    auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(
-        np.attr("asarray")(obj, "float64"));
+    auto a = py::array_t < double,
+         py::array::c_style | py::array::forcecast > ::ensure(np.attr("asarray")(obj, "float64"));
     if (!a || a.ndim() != 2 || a.shape(0) != 4 || a.shape(1) != 4) {
         throw py::value_error(std::string(what) + " must be a 4x4 matrix");
     }
@@ -52,8 +52,8 @@ front of the eye (plane); from_matrices cameras clip to the projection's near/fa
             "look_at",
             [](const std::vector<double>& eye, const std::vector<double>& target,
                const std::vector<double>& up, double fov_y_deg, int width, int height) {
-                return Camera::look_at(vec3(eye, "eye"), vec3(target, "target"),
-                                       vec3(up, "up"), fov_y_deg, width, height);
+                return Camera::look_at(vec3(eye, "eye"), vec3(target, "target"), vec3(up, "up"),
+                                       fov_y_deg, width, height);
             },
             py::arg("eye"), py::arg("target"), py::arg("up"), py::arg("fov_y_deg"),
             py::arg("width"), py::arg("height"),
@@ -71,11 +71,10 @@ front of the eye (plane); from_matrices cameras clip to the projection's near/fa
         .def_static(
             "from_matrices",
             [](const py::object& w2c, const py::object& proj, int width, int height) {
-                return Camera::from_matrices(mat4(w2c, "world_to_camera"),
-                                             mat4(proj, "projection"), width, height);
+                return Camera::from_matrices(mat4(w2c, "world_to_camera"), mat4(proj, "projection"),
+                                             width, height);
             },
-            py::arg("world_to_camera"), py::arg("projection"), py::arg("width"),
-            py::arg("height"),
+            py::arg("world_to_camera"), py::arg("projection"), py::arg("width"), py::arg("height"),
             "From a 4x4 world-to-camera matrix (camera looks along -z) and a 4x4 OpenGL "
             "projection (e.g. Blender's camera.calc_matrix_camera); clips to its near/far.")
         .def_property_readonly("width", &Camera::width)
@@ -89,8 +88,8 @@ front of the eye (plane); from_matrices cameras clip to the projection's near/fa
         .def_property_readonly("far", &Camera::clip_far)
         .def(
             "project",
-            [](const Camera& c, py::array_t<double, py::array::c_style | py::array::forcecast>
-                                    pts) {
+            [](const Camera& c,
+               py::array_t<double, py::array::c_style | py::array::forcecast> pts) {
                 if (pts.ndim() == 1 && pts.shape(0) == 3) pts = pts.reshape({1, 3});
                 if (pts.ndim() != 2 || pts.shape(1) != 3) {
                     throw py::value_error("points must have shape (N, 3)");

@@ -13,9 +13,9 @@ namespace {
 
 RenderSettings make_settings(const std::vector<double>& opacity,
                              const std::vector<double>& saturation, const std::string& order,
-                             int samples, const std::string& mapping, int threads,
-                             int tile_size, const std::vector<double>& background,
-                   const std::vector<int>& debug_pixel) {
+                             int samples, const std::string& mapping, int threads, int tile_size,
+                             const std::vector<double>& background,
+                             const std::vector<int>& debug_pixel) {
     RenderSettings s;
     if (debug_pixel.size() == 2) {
         s.debug_x = debug_pixel[0];
@@ -73,34 +73,32 @@ and `cancelled` is True.
         .def(py::init<>())
         .def("cancel", [](RenderControl& c) { c.cancel = true; })
         .def_property_readonly("cancelled", [](const RenderControl& c) { return c.cancel.load(); })
-        .def_property_readonly("progress", [](const RenderControl& c) { return c.progress.load(); },
-                               "Fraction (0..1) of the current pass's tiles done.");
+        .def_property_readonly(
+            "progress", [](const RenderControl& c) { return c.progress.load(); },
+            "Fraction (0..1) of the current pass's tiles done.");
 
     py::class_<Renderer>(m, "Renderer", "Low-level renderer; use amrstitch.render().")
         .def(py::init([](const Mesh& mesh, const Camera& camera, const TransferFunction& tf,
-                         const std::vector<double>& opacity,
-                         const std::vector<double>& saturation, const std::string& order,
-                         int samples, const std::string& mapping, int threads, int tile_size,
-                         const std::vector<double>& background,
+                         const std::vector<double>& opacity, const std::vector<double>& saturation,
+                         const std::string& order, int samples, const std::string& mapping,
+                         int threads, int tile_size, const std::vector<double>& background,
                          const std::vector<int>& debug_pixel) {
                  return std::make_unique<Renderer>(
                      mesh, camera, tf,
-                     make_settings(opacity, saturation, order, samples, mapping, threads,
-                                   tile_size, background, debug_pixel));
+                     make_settings(opacity, saturation, order, samples, mapping, threads, tile_size,
+                                   background, debug_pixel));
              }),
              py::arg("mesh"), py::arg("camera"), py::arg("tf"),
              py::arg("level_opacity") = std::vector<double>{},
              py::arg("level_saturation") = std::vector<double>{}, py::arg("order") = "top-down",
-             py::arg("samples_per_cell") = 2, py::arg("mapping") = "linear",
-             py::arg("threads") = 0, py::arg("tile_size") = 32,
-             py::arg("background") = std::vector<double>{0, 0, 0, 0},
+             py::arg("samples_per_cell") = 2, py::arg("mapping") = "linear", py::arg("threads") = 0,
+             py::arg("tile_size") = 32, py::arg("background") = std::vector<double>{0, 0, 0, 0},
              py::arg("debug_pixel") = std::vector<int>{}, py::keep_alive<1, 2>())
         .def_property_readonly("num_passes", &Renderer::num_passes)
         .def("pass_levels", &Renderer::pass_levels, py::arg("index"))
         .def(
             "render_pass",
-            [](const Renderer& r, int index,
-               std::shared_ptr<RenderControl> control) -> py::object {
+            [](const Renderer& r, int index, std::shared_ptr<RenderControl> control) -> py::object {
                 if (index < 0 || index >= r.num_passes()) {
                     throw py::index_error("pass index out of range");
                 }
@@ -111,8 +109,7 @@ and `cancelled` is True.
                 }
                 if (!res.complete) return py::none();
                 auto* buf = new std::vector<float>(std::move(res.image));
-                py::capsule owner(buf,
-                                  [](void* p) { delete static_cast<std::vector<float>*>(p); });
+                py::capsule owner(buf, [](void* p) { delete static_cast<std::vector<float>*>(p); });
                 py::array_t<float> image({static_cast<py::ssize_t>(r.height()),
                                           static_cast<py::ssize_t>(r.width()), py::ssize_t(4)},
                                          buf->data(), owner);
@@ -120,7 +117,8 @@ and `cancelled` is True.
                 if (!res.debug_segments.empty()) {
                     py::list segs;
                     for (const Segment& sg : res.debug_segments) {
-                        segs.append(py::make_tuple(sg.t0, sg.t1, sg.T, sg.E[0], sg.flags, sg.source));
+                        segs.append(
+                            py::make_tuple(sg.t0, sg.t1, sg.T, sg.E[0], sg.flags, sg.source));
                     }
                     stats["debug_segments"] = segs;
                 }

@@ -37,21 +37,19 @@ NaN data values are transparent.
                                "World length that alpha refers to (slab thickness).")
         .def_property_readonly("vmin", &TransferFunction::vmin)
         .def_property_readonly("vmax", &TransferFunction::vmax)
-        .def_property_readonly("scale", [](const TransferFunction& tf) {
-            return tf.log_scale() ? "log" : "linear";
-        })
-        .def_property_readonly("rgba",
-                               [](const TransferFunction& tf) {
-                                   const auto& t = tf.table();
-                                   py::array_t<double> out(
-                                       {static_cast<py::ssize_t>(t.size()), py::ssize_t(4)});
-                                   auto w = out.mutable_unchecked<2>();
-                                   for (size_t i = 0; i < t.size(); ++i) {
-                                       for (int k = 0; k < 4; ++k)
-                                           w(static_cast<py::ssize_t>(i), k) = t[i][k];
-                                   }
-                                   return out;
-                               })
+        .def_property_readonly(
+            "scale", [](const TransferFunction& tf) { return tf.log_scale() ? "log" : "linear"; })
+        .def_property_readonly(
+            "rgba",
+            [](const TransferFunction& tf) {
+                const auto& t = tf.table();
+                py::array_t<double> out({static_cast<py::ssize_t>(t.size()), py::ssize_t(4)});
+                auto w = out.mutable_unchecked<2>();
+                for (size_t i = 0; i < t.size(); ++i) {
+                    for (int k = 0; k < 4; ++k) w(static_cast<py::ssize_t>(i), k) = t[i][k];
+                }
+                return out;
+            })
         .def(
             "__call__",
             [](const TransferFunction& tf,

@@ -150,8 +150,8 @@ Camera Camera::from_matrices(const Mat4& world_to_camera, const Mat4& projection
     } else {
         // p22 = -(f+n)/(f-n), p23 = -2fn/(f-n).
         c.near_ = p[2][3] / (p[2][2] - 1.0);
-        c.far_ = p[2][2] == -1.0 ? std::numeric_limits<double>::infinity()
-                                 : p[2][3] / (p[2][2] + 1.0);
+        c.far_ =
+            p[2][2] == -1.0 ? std::numeric_limits<double>::infinity() : p[2][3] / (p[2][2] + 1.0);
     }
     if (!(c.near_ < c.far_)) throw std::invalid_argument("camera: near plane beyond far plane");
     if (!c.ortho_ && c.near_ < 0) c.near_ = 0;
@@ -192,8 +192,8 @@ std::array<double, 3> Camera::project(const Vec3& p) const {
     const double depth = -pc[2];
     double clip[4];
     for (int i = 0; i < 4; ++i) {
-        clip[i] = proj_[i][0] * pc[0] + proj_[i][1] * pc[1] + proj_[i][2] * pc[2] +
-                  proj_[i][3] * pc[3];
+        clip[i] =
+            proj_[i][0] * pc[0] + proj_[i][1] * pc[1] + proj_[i][2] * pc[2] + proj_[i][3] * pc[3];
     }
     if (!ortho_ && !(depth > 0)) {
         const double nan = std::numeric_limits<double>::quiet_NaN();

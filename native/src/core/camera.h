@@ -19,7 +19,7 @@ using Mat4 = std::array<std::array<double, 4>, 4>;  // row-major, acts on column
 Mat4 inverse(const Mat4& m);  // throws std::invalid_argument when singular
 
 class Camera {
-public:
+  public:
     static Camera look_at(const Vec3& eye, const Vec3& target, const Vec3& up, double fov_y_deg,
                           int width, int height);
     static Camera orthographic(const Vec3& eye, const Vec3& target, const Vec3& up,
@@ -47,7 +47,7 @@ public:
     // Returns false when nothing can be visible (all points behind the eye).
     bool pixel_bounds(const Vec3* pts, int n, int& x0, int& y0, int& x1, int& y1) const;
 
-private:
+  private:
     void finish();  // derives camera-to-world and the clip distances
 
     int width_ = 1, height_ = 1;

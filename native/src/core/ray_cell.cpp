@@ -145,8 +145,7 @@ namespace {
 
 // Does the small lattice face on plane index p of axis a, spanning lattice points
 // (i..i+1) x (j..j+1) in the other two axes, contain the (perturbed) ray?
-bool small_face_claims(const Ray& r, const LatticeBox& b, int a, int64_t p, int64_t i,
-                       int64_t j) {
+bool small_face_claims(const Ray& r, const LatticeBox& b, int a, int64_t p, int64_t i, int64_t j) {
     const int ax1 = (a + 1) % 3, ax2 = (a + 2) % 3;
     Sheared q[4];
     const int64_t di[4] = {0, 1, 1, 0}, dj[4] = {0, 0, 1, 1};

@@ -41,7 +41,6 @@ inline Sheared shear(const Ray& r, const Vec3& p) {
     return {ax - r.sx * az, ay - r.sy * az, r.sz * az};
 }
 
-
 // Sign of the 2x2 determinant a.x * b.y - a.y * b.x, exact: the plain products decide
 // unless the difference is close to rounding, then Kahan's FMA form (error below 1.5 ulp
 // of the result, so its sign is the true sign).

@@ -234,8 +234,8 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
         [&](size_t t, int w) {
             const size_t b = start_of[t], e = start_of[t + 1];
             render_tile(items, bins.data() + b, e - b, static_cast<int>(t % ntx),
-                        static_cast<int>(t / ntx), pass, scratch[w], result.image.data(),
-                        wstats[w], &result.debug_segments);
+                        static_cast<int>(t / ntx), pass, scratch[w], result.image.data(), wstats[w],
+                        &result.debug_segments);
             const size_t d = ++done;
             if (control) control->progress = static_cast<double>(d) / ntiles;
         },
@@ -246,8 +246,7 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
         st.peak_segment_bytes += scratch[w].max_segs * sizeof(Segment);
     }
     result.complete = done.load() == ntiles;
-    st.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
 }
 
@@ -456,8 +455,8 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                                         v[q] = data[base + (q & 1) + ((q >> 1) & 1) * nx +
                                                     ((q >> 2) & 1) * nxy];
                                     }
-                                    integrate_box(ray, t, te, h.cell_centre(l, c), inv, v,
-                                                  shading, acc);
+                                    integrate_box(ray, t, te, h.cell_centre(l, c), inv, v, shading,
+                                                  acc);
                                     t = te;
                                 }
                                 if (m < 0 || tn >= b) break;
@@ -530,8 +529,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                             hit.t1 = ray.tmax;
                         }
                         Accum acc;
-                        integrate_cell(ray, hit, cc.position.data(), cc.value.data(), shading,
-                                       acc);
+                        integrate_cell(ray, hit, cc.position.data(), cc.value.data(), shading, acc);
                         push(pix, hit.t0, hit.t1, acc);
                     }
                 }

@@ -32,8 +32,8 @@ struct RenderSettings {
     PassOrder order = PassOrder::TopDown;
     int samples_per_cell = 2;
     Mapping mapping = Mapping::Linear;
-    int threads = 0;      // 0: all hardware threads
-    int tile_size = 32;   // pixels per tile side
+    int threads = 0;                               // 0: all hardware threads
+    int tile_size = 32;                            // pixels per tile side
     std::array<double, 4> background{0, 0, 0, 0};  // premultiplied RGBA behind the volume
     int debug_x = -1, debug_y = -1;  // copy this pixel's sorted segments into the result
 };
@@ -49,10 +49,10 @@ struct PassStats {
     // Pixels whose sorted segments overlap, or leave a gap inside the dual box of the
     // pass's coarsest level (the region its cells must tile).
     uint64_t unchained_pixels = 0;
-    uint64_t segments = 0;          // segments created
-    uint64_t cells_projected = 0;   // cells (regular cubes + explicit cells) on screen
-    uint64_t regions = 0;           // regular regions on screen
-    uint64_t explicit_cells = 0;    // explicit cells on screen
+    uint64_t segments = 0;            // segments created
+    uint64_t cells_projected = 0;     // cells (regular cubes + explicit cells) on screen
+    uint64_t regions = 0;             // regular regions on screen
+    uint64_t explicit_cells = 0;      // explicit cells on screen
     uint64_t peak_segment_bytes = 0;  // segment buffers of all threads at their largest
     uint64_t bin_bytes = 0;           // tile bins
     double seconds = 0.0;
@@ -62,12 +62,12 @@ struct PassResult {
     std::vector<float> image;  // height * width * 4, premultiplied RGBA, row 0 at the top
     std::vector<int> levels;   // levels this pass shows
     PassStats stats;
-    bool complete = true;      // false when cancelled
+    bool complete = true;  // false when cancelled
     std::vector<Segment> debug_segments;
 };
 
 class Renderer {
-public:
+  public:
     Renderer(const Mesh& mesh, const Camera& camera, const TransferFunction& tf,
              RenderSettings settings);
 
@@ -78,7 +78,7 @@ public:
     std::vector<int> pass_levels(int pass) const;
     PassResult render_pass(int pass, RenderControl* control) const;
 
-private:
+  private:
     struct Item;
     struct TileScratch;
     void render_tile(const std::vector<Item>& items, const uint32_t* bin, size_t bin_size,

@@ -21,8 +21,8 @@ TransferFunction::TransferFunction(std::vector<std::array<double, 4>> rgba, doub
             }
         }
         if (e[3] > 1) {
-            throw std::invalid_argument("transfer function: alpha of entry " +
-                                        std::to_string(i) + " is above 1");
+            throw std::invalid_argument("transfer function: alpha of entry " + std::to_string(i) +
+                                        " is above 1");
         }
     }
     if (!std::isfinite(vmin) || !std::isfinite(vmax) || !(vmin < vmax)) {

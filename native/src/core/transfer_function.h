@@ -1,8 +1,8 @@
 // The base transfer function (DESIGN.md section 6, paper section 7): an RGBA table sampled
 // evenly over [vmin, vmax] (or over [log10 vmin, log10 vmax]), linearly interpolated and
 // clamped outside. Alpha a is the opacity of a slab one world unit thick, so the
-// extinction is tau = -ln(1 - a) per unit length (`unit`, default 1) (paper equation 5) and the emission C * tau.
-// NaN data ("no data") is transparent.
+// extinction is tau = -ln(1 - a) per unit length (`unit`, default 1) (paper equation 5) and the
+// emission C * tau. NaN data ("no data") is transparent.
 #pragma once
 
 #include <algorithm>
@@ -20,7 +20,7 @@ struct LevelStyle {
 };
 
 class TransferFunction {
-public:
+  public:
     // unit: the world length that alpha refers to (1 world unit by default); scaling a
     // scene and its unit together leaves the image unchanged.
     TransferFunction(std::vector<std::array<double, 4>> rgba, double vmin, double vmax,
@@ -70,7 +70,7 @@ public:
         }
     }
 
-private:
+  private:
     std::vector<std::array<double, 4>> table_;
     double vmin_, vmax_;
     bool log_;

@@ -1,0 +1,54 @@
+"""Watertight on the shared real datasets (needs amrstitch.load from the readers)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_render_cases import dual_box
+
+import amrstitch
+
+DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+if not DATA.exists():
+    DATA = Path("/work/shared/data")
+FILES = [
+    "amrclaw/euler_3d_radial_r22/fort.q0003",
+    "amrclaw/euler_3d_radial_r22/fort.q0000",
+    "amrex/plt2_F",
+    "amrex/plt_eb_3d",
+]
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_dataset_chains_in_every_pass(name):
+    h = amrstitch.load(DATA / name)
+    mesh = amrstitch.Mesh(h)
+    lo, hi = dual_box(h)
+    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    v0, v1 = h.value_range
+    rgba = np.array([[0, 0, 1, 0.02], [0, 1, 0, 0.3], [1, 0, 0, 0.8]])
+    tf = amrstitch.TransferFunction(rgba, v0, v1, unit=ext / 10)
+    cams = {
+        "oblique": amrstitch.Camera.look_at(
+            c + np.array([1.3, -1.7, 1.1]) * ext, c, (0, 0, 1), 35, 64, 64
+        ),
+        "ortho-z": amrstitch.Camera.orthographic(
+            c + (0, 0, 3 * ext), c, (0, 1, 0), 1.1 * ext, 64, 64
+        ),
+        "ortho-x": amrstitch.Camera.orthographic(
+            c - (3 * ext, 0, 0), c, (0, 0, 1), 1.1 * ext, 64, 64
+        ),
+        "persp-y": amrstitch.Camera.look_at(c + (0, 3 * ext, 0), c, (0, 0, 1), 30, 65, 65),
+    }
+    for cname, cam in cams.items():
+        for order in ("top-down", "bottom-up"):
+            passes = list(amrstitch.render(mesh, cam, tf, order=order))
+            assert len(passes) == h.num_levels
+            for p in passes:
+                assert p.stats["unchained_pixels"] == 0, (name, cname, order, p.levels)
+                assert np.isfinite(p.image).all()
+            if order == "top-down":
+                final = passes[-1].image
+            else:
+                np.testing.assert_allclose(passes[-1].image, final, atol=1e-5)
+        assert final[..., 3].max() > 0.05
