@@ -80,7 +80,7 @@ def blender_like_projection(near, far, shift_x=0.0, ortho_scale=None, aspect=1.5
     """OpenGL projection as Blender builds it (frustum with shift / ortho box)."""
     if ortho_scale is None:
         r, t = lens_h * aspect, lens_h
-        sx, sy = 2 * shift_x * r, 0.0
+        sx = 2 * shift_x * r
         left, right, bottom, top = (-r + sx) * near, (r + sx) * near, -t * near, t * near
         return np.array(
             [

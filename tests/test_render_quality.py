@@ -36,7 +36,7 @@ def test_error_falls_with_samples_per_cell():
     for n in (1, 2, 4, 8, 16):
         img = amrstitch.render_image(mesh, cam, tf, samples_per_cell=n, mapping="exact").image
         errors.append(rmse(img, ref.image))
-    assert all(b < a for a, b in zip(errors, errors[1:])), errors
+    assert all(b < a for a, b in zip(errors, errors[1:], strict=False)), errors
     assert errors[-1] < errors[0] / 20, errors
     # Midpoint sums: second order, so doubling the samples cuts the error about 4x.
     assert errors[2] / errors[3] > 2.5, errors

@@ -2,6 +2,7 @@
 transparency exp(-tau L) with L the chord through the level-0 dual box, so any crack or
 overlap anywhere along a ray would show."""
 
+import amr_cases
 import numpy as np
 import pytest
 from test_render_cases import (
@@ -14,7 +15,6 @@ from test_render_cases import (
     two_level,
 )
 
-import amr_cases
 import amrstitch
 
 A = 0.3  # slab opacity per world unit

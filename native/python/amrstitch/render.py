@@ -101,8 +101,8 @@ def _passes(renderer: Renderer, mesh: Mesh, control: RenderControl | None) -> It
 def render_image(mesh: Mesh, camera: Camera, tf: TransferFunction, **kwargs) -> RenderPass:
     """The complete image only (the last pass); raises RuntimeError if cancelled."""
     last = None
-    for last in render(mesh, camera, tf, **kwargs):
-        pass
+    for p in render(mesh, camera, tf, **kwargs):
+        last = p
     if last is None:
         raise RuntimeError("render was cancelled")
     return last

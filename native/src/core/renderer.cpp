@@ -45,6 +45,9 @@ struct Renderer::TileScratch {
     std::vector<std::pair<double, double>> cuts;
     std::vector<const void*> holes;
     std::vector<std::pair<double, int>> nodes;
+    std::vector<double> tvals;
+    std::vector<size_t> parent;
+    std::vector<char> real;
     size_t max_segs = 0;
     const std::vector<HoleInfo>* hole_table = nullptr;
 };
@@ -259,9 +262,48 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
 bool Renderer::chained(TileScratch& sc, size_t b, size_t e, const Ray& ray, int level) const {
     auto& nodes = sc.nodes;
     nodes.clear();
-    for (size_t k = b; k < e; ++k) {
-        nodes.emplace_back(sc.segs[k].t0, -1);
-        nodes.emplace_back(sc.segs[k].t1, +1);
+    bool links = false;
+    for (size_t k = b; k < e; ++k) links |= sc.segs[k].flags != 0;
+    if (links) {
+        // A ray that only grazes cells (at an edge, next to empty space) leaves a
+        // component of links that touches no proper segment: it carries nothing and is
+        // dropped before the check. Components via union-find over the t values.
+        auto& ts = sc.tvals;
+        ts.clear();
+        for (size_t k = b; k < e; ++k) {
+            ts.push_back(sc.segs[k].t0);
+            ts.push_back(sc.segs[k].t1);
+        }
+        std::sort(ts.begin(), ts.end());
+        ts.erase(std::unique(ts.begin(), ts.end()), ts.end());
+        auto& parent = sc.parent;
+        parent.resize(ts.size());
+        for (size_t k = 0; k < ts.size(); ++k) parent[k] = k;
+        auto find = [&](size_t x) {
+            while (parent[x] != x) x = parent[x] = parent[parent[x]];
+            return x;
+        };
+        auto id = [&](double t) {
+            return static_cast<size_t>(std::lower_bound(ts.begin(), ts.end(), t) - ts.begin());
+        };
+        for (size_t k = b; k < e; ++k) {
+            parent[find(id(sc.segs[k].t0))] = find(id(sc.segs[k].t1));
+        }
+        auto& real = sc.real;
+        real.assign(ts.size(), 0);
+        for (size_t k = b; k < e; ++k) {
+            if (sc.segs[k].flags == 0) real[find(id(sc.segs[k].t0))] = 1;
+        }
+        for (size_t k = b; k < e; ++k) {
+            if (!real[find(id(sc.segs[k].t0))]) continue;
+            nodes.emplace_back(sc.segs[k].t0, -1);
+            nodes.emplace_back(sc.segs[k].t1, +1);
+        }
+    } else {
+        for (size_t k = b; k < e; ++k) {
+            nodes.emplace_back(sc.segs[k].t0, -1);
+            nodes.emplace_back(sc.segs[k].t1, +1);
+        }
     }
     std::sort(nodes.begin(), nodes.end());
     int prev = 0;  // balance of the previous unbalanced node
