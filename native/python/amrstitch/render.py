@@ -53,6 +53,7 @@ def render(
     control: RenderControl | None = None,
     background: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
     tile_size: int = 32,
+    progressive: bool = True,
 ) -> Iterator[RenderPass]:
     """Render the mesh level by level; returns an iterator of RenderPass.
 
@@ -63,6 +64,7 @@ def render(
     (missing levels: 1). mapping: "linear" (paper) or "exact" (inverse trilinear map).
     quality="reference" means samples_per_cell=REFERENCE_SAMPLES and mapping="exact".
     threads=0 uses every core. background: premultiplied RGBA behind the volume.
+    progressive=False computes only the last (complete) pass.
     """
     if quality is not None:
         if quality != "reference":
@@ -83,12 +85,15 @@ def render(
         tile_size=int(tile_size),
         background=bg,
     )
-    return _passes(renderer, mesh, control)
+    first = 0 if progressive else renderer.num_passes - 1
+    return _passes(renderer, mesh, control, first)
 
 
-def _passes(renderer: Renderer, mesh: Mesh, control: RenderControl | None) -> Iterator[RenderPass]:
+def _passes(
+    renderer: Renderer, mesh: Mesh, control: RenderControl | None, first: int
+) -> Iterator[RenderPass]:
     del mesh  # held by the generator so the mesh outlives the renderer
-    for k in range(renderer.num_passes):
+    for k in range(first, renderer.num_passes):
         if control is not None and control.cancelled:
             return
         out = renderer.render_pass(k, control)
@@ -101,6 +106,7 @@ def _passes(renderer: Renderer, mesh: Mesh, control: RenderControl | None) -> It
 def render_image(mesh: Mesh, camera: Camera, tf: TransferFunction, **kwargs) -> RenderPass:
     """The complete image only (the last pass); raises RuntimeError if cancelled."""
     last = None
+    kwargs.setdefault("progressive", False)
     for p in render(mesh, camera, tf, **kwargs):
         last = p
     if last is None:

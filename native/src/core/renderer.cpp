@@ -28,6 +28,82 @@ void box_corners(const Vec3& lo, const Vec3& hi, Vec3* out) {
     }
 }
 
+// One regular region's cubes, for the 3D DDA.
+struct RegionMarch {
+    const double* data;  // the box's values, x fastest
+    Index3 blo;          // the box's lower cell index
+    Index3 stride;       // 1, nx, nx * ny
+    Index3 clo, chi;     // cube index range
+    Vec3 org, dx, inv;   // hierarchy origin, the level's dx and 1 / dx
+    // Lattice plane coordinate: the same expression as Hierarchy::cell_centre, so the
+    // value is bit-identical to every other code path's (rule 1 in ray_cell.h).
+    double coord(int k, int64_t i) const {
+        return org[k] + (static_cast<double>(i) + 0.5) * dx[k];
+    }
+};
+
+// Integrates [a, b] (inside the region) cube by cube. Inside an axis-aligned cube the
+// parameters are linear in position, so every sample's trilinear value is exact.
+void march_region(const Ray& ray, double a, double b, const RegionMarch& R, const Shading& sh,
+                  Accum& acc) {
+    Index3 c;
+    double tn[3];
+    int step[3];
+    for (int k = 0; k < 3; ++k) {
+        const double p = ray.o[k] + a * ray.d[k];
+        double q = std::floor((p - R.coord(k, R.clo[k])) * R.inv[k]);
+        const double n = static_cast<double>(R.chi[k] - R.clo[k]);
+        q = q < 0 ? 0 : (q > n ? n : q);
+        c[k] = R.clo[k] + static_cast<int64_t>(q);
+        // Fix the cube up with the planes' t (the one the ray is in just after a).
+        const double o = ray.o[k], id = ray.invd[k];
+        if (ray.d[k] > 0) {
+            while (c[k] < R.chi[k] && (R.coord(k, c[k] + 1) - o) * id <= a) ++c[k];
+            while (c[k] > R.clo[k] && (R.coord(k, c[k]) - o) * id > a) --c[k];
+            step[k] = 1;
+            tn[k] = (R.coord(k, c[k] + 1) - o) * id;
+        } else if (ray.d[k] < 0) {
+            while (c[k] > R.clo[k] && (R.coord(k, c[k]) - o) * id <= a) --c[k];
+            while (c[k] < R.chi[k] && (R.coord(k, c[k] + 1) - o) * id > a) ++c[k];
+            step[k] = -1;
+            tn[k] = (R.coord(k, c[k]) - o) * id;
+        } else {
+            while (c[k] < R.chi[k] && R.coord(k, c[k] + 1) <= o) ++c[k];
+            while (c[k] > R.clo[k] && R.coord(k, c[k]) > o) --c[k];
+            step[k] = 0;
+            tn[k] = INFINITY;
+        }
+    }
+    int64_t base = (c[0] - R.blo[0]) + R.stride[1] * (c[1] - R.blo[1]) +
+                   R.stride[2] * (c[2] - R.blo[2]);
+    const int64_t sx = R.stride[1], sxy = R.stride[2];
+    double t = a;
+    double v[8];
+    for (;;) {
+        const int m = tn[0] <= tn[1] ? (tn[0] <= tn[2] ? 0 : 2) : (tn[1] <= tn[2] ? 1 : 2);
+        const double te = std::min(tn[m], b);
+        if (te > t) {
+            const double* d = R.data + base;
+            v[0] = d[0];
+            v[1] = d[1];
+            v[2] = d[sx];
+            v[3] = d[sx + 1];
+            v[4] = d[sxy];
+            v[5] = d[sxy + 1];
+            v[6] = d[sxy + sx];
+            v[7] = d[sxy + sx + 1];
+            const Vec3 lo{R.coord(0, c[0]), R.coord(1, c[1]), R.coord(2, c[2])};
+            integrate_box(ray, t, te, lo, R.inv, v, sh, acc);
+            t = te;
+        }
+        if (!(tn[m] < b)) break;
+        c[m] += step[m];
+        if (c[m] < R.clo[m] || c[m] > R.chi[m]) break;
+        base += step[m] * R.stride[m];
+        tn[m] = (R.coord(m, step[m] > 0 ? c[m] + 1 : c[m]) - ray.o[m]) * ray.invd[m];
+    }
+}
+
 }  // namespace
 
 struct Renderer::Item {
@@ -395,8 +471,16 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
             const double* data = h.box_data(l, r.box);
             const int64_t nx = box.extent(0), nxy = box.extent(0) * box.extent(1);
             const LatticeBox rbox = lattice_box(h, l, r.cubes.lo, plus1(r.cubes.hi));
-            const Vec3& lo = rbox.wlo;
             const Vec3 inv{1.0 / lev.dx[0], 1.0 / lev.dx[1], 1.0 / lev.dx[2]};
+            RegionMarch rc;
+            rc.data = data;
+            rc.blo = box.lo;
+            rc.stride = {1, nx, nxy};
+            rc.clo = r.cubes.lo;
+            rc.chi = r.cubes.hi;
+            rc.org = h.origin();
+            rc.dx = lev.dx;
+            rc.inv = inv;
             // Holes that can touch this tile's part of the region.
             sc.holes.clear();
             for (uint32_t j = it.hole_begin; j < it.hole_end; ++j) {
@@ -436,75 +520,9 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                     for (;;) {
                         const double run_end = ci < sc.cuts.size() ? sc.cuts[ci].first : tb;
                         if (cur < run_end) {
-                            // 3D DDA over the run [cur, run_end].
                             Accum acc;
                             const double a = cur, b = run_end;
-                            Index3 c;
-                            for (int k = 0; k < 3; ++k) {
-                                const double p = ray.o[k] + a * ray.d[k];
-                                double q = std::floor((p - lo[k]) * inv[k]);
-                                const double n = static_cast<double>(r.cubes.hi[k] - r.cubes.lo[k]);
-                                q = q < 0 ? 0 : (q > n ? n : q);
-                                c[k] = r.cubes.lo[k] + static_cast<int64_t>(q);
-                            }
-                            auto plane = [&](int k, int64_t i) {
-                                Index3 q = c;
-                                q[k] = i;
-                                return h.cell_centre(l, q)[k];
-                            };
-                            for (int k = 0; k < 3; ++k) {
-                                const double dk = ray.d[k];
-                                const int64_t clo = r.cubes.lo[k], chi = r.cubes.hi[k];
-                                if (dk > 0) {
-                                    while (c[k] < chi &&
-                                           (plane(k, c[k] + 1) - ray.o[k]) * ray.invd[k] <= a)
-                                        ++c[k];
-                                    while (c[k] > clo &&
-                                           (plane(k, c[k]) - ray.o[k]) * ray.invd[k] > a)
-                                        --c[k];
-                                } else if (dk < 0) {
-                                    while (c[k] > clo &&
-                                           (plane(k, c[k]) - ray.o[k]) * ray.invd[k] <= a)
-                                        --c[k];
-                                    while (c[k] < chi &&
-                                           (plane(k, c[k] + 1) - ray.o[k]) * ray.invd[k] > a)
-                                        ++c[k];
-                                } else {
-                                    while (c[k] < chi && plane(k, c[k] + 1) <= ray.o[k]) ++c[k];
-                                    while (c[k] > clo && plane(k, c[k]) > ray.o[k]) --c[k];
-                                }
-                            }
-                            double t = a;
-                            double v[8];
-                            for (;;) {
-                                double tn = INFINITY;
-                                int m = -1;
-                                for (int k = 0; k < 3; ++k) {
-                                    if (ray.d[k] == 0.0) continue;
-                                    const int64_t pi = ray.d[k] > 0 ? c[k] + 1 : c[k];
-                                    const double tk = (plane(k, pi) - ray.o[k]) * ray.invd[k];
-                                    if (tk < tn) {
-                                        tn = tk;
-                                        m = k;
-                                    }
-                                }
-                                const double te = std::min(tn, b);
-                                if (te > t) {
-                                    const int64_t base = (c[0] - box.lo[0]) +
-                                                         nx * (c[1] - box.lo[1]) +
-                                                         nxy * (c[2] - box.lo[2]);
-                                    for (int q = 0; q < 8; ++q) {
-                                        v[q] = data[base + (q & 1) + ((q >> 1) & 1) * nx +
-                                                    ((q >> 2) & 1) * nxy];
-                                    }
-                                    integrate_box(ray, t, te, h.cell_centre(l, c), inv, v, shading,
-                                                  acc);
-                                    t = te;
-                                }
-                                if (m < 0 || tn >= b) break;
-                                c[m] += ray.d[m] > 0 ? 1 : -1;
-                                if (c[m] < r.cubes.lo[m] || c[m] > r.cubes.hi[m]) break;
-                            }
+                            march_region(ray, a, b, rc, shading, acc);
                             push(pix, a, b, acc);
                         }
                         if (ci >= sc.cuts.size()) break;
@@ -543,10 +561,26 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
             const CellCorners cc = mesh_.corners(cells[it.index]);
             const CellGeometry geo{cc.position.data(), cc.vertex.data()};
             CellHit hits[6];
+            // A padded bounding box rejects most rays of the screen box cheaply; the
+            // padding keeps it conservative, so the exact test alone decides.
+            Vec3 blo = cc.position[0], bhi = cc.position[0];
+            for (int q = 1; q < 8; ++q) {
+                for (int k = 0; k < 3; ++k) {
+                    blo[k] = std::min(blo[k], cc.position[q][k]);
+                    bhi[k] = std::max(bhi[k], cc.position[q][k]);
+                }
+            }
+            for (int k = 0; k < 3; ++k) {
+                const double pad = 1e-9 * (bhi[k] - blo[k] + std::fabs(blo[k]) + std::fabs(bhi[k]));
+                blo[k] -= pad;
+                bhi[k] += pad;
+            }
             for (int y = y0; y <= y1; ++y) {
                 for (int x = x0; x <= x1; ++x) {
                     const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
                     const Ray& ray = sc.rays[pix];
+                    double ba, bb;
+                    if (!slab(ray, blo, bhi, ba, bb) || ba > bb) continue;
                     const int n = intersect_cell(ray, geo, hits);
                     for (int k = 0; k < n; ++k) {
                         CellHit hit = hits[k];
