@@ -1,0 +1,257 @@
+"""Renderer benchmark: amrstitch against yt 4.4 at 512x512, and accuracy against an
+analytic truth.
+
+    PYTHONPATH=native/python .venv/bin/python bench/bench_render.py [--size 512] [--threads 0]
+
+Speed: for each shared dataset, the same hierarchy (same boxes, same cell-centred
+values) goes to both renderers with the same plane-parallel camera (yt's default view:
+along -(1, 1, 1) over the whole domain), the same colour table and image size, and the
+same number of threads (yt's OpenMP sampler also uses every core by default). yt runs
+with and without ghost zones. Printed: seconds and yt / amrstitch time ratios for the
+complete image, the level-0 pass and the progressive top-down sequence.
+
+Accuracy: a generated two-level hierarchy holds an analytic field; the truth integrates
+the analytic field itself along each ray (clipped exactly to the level-0 dual box,
+midpoint rule to convergence) with the same emission-absorption model, and the image
+error (RMSE and max over premultiplied RGBA) is printed per samples_per_cell and mapping
+against both the truth and amrstitch's converged reference.
+
+Caveat: yt's transfer model differs (first-order alpha per sample, dt normalised to the
+camera depth, 10 samples per cell), so its images are timed but not scored here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+import amrstitch
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = [ROOT.parent / "shared" / "data", Path("/work/shared/data")]
+FILES = [
+    "amrclaw/euler_3d_radial_r22/fort.q0003",
+    "amrex/plt2_F",
+    "amrex/plt_eb_3d",
+]
+# A viridis-like colour table with a rising opacity ramp.
+TABLE = np.array(
+    [
+        [0.27, 0.00, 0.33, 0.00],
+        [0.23, 0.32, 0.55, 0.15],
+        [0.13, 0.57, 0.55, 0.35],
+        [0.37, 0.79, 0.38, 0.60],
+        [0.99, 0.91, 0.14, 0.85],
+    ]
+)
+
+
+def data_file(name: str) -> Path:
+    for d in DATA:
+        if (d / name).exists():
+            return d / name
+    raise FileNotFoundError(name)
+
+
+def timed(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def yt_dataset(h: amrstitch.Hierarchy):
+    import yt
+
+    grids = []
+    o = np.array(h.origin)
+    for level in range(h.num_levels):
+        dx = np.array(h.dx(level))
+        for b, (lo, hi) in enumerate(h.boxes(level)):
+            grids.append(
+                dict(
+                    left_edge=o + lo * dx,
+                    right_edge=o + (hi + 1) * dx,
+                    level=level,
+                    dimensions=hi - lo + 1,
+                    value=np.ascontiguousarray(h.data(level, b)),
+                )
+            )
+    lo, hi = (np.array(v) for v in h.domain(0))
+    dx0 = np.array(h.dx(0))
+    bbox = np.array([o + lo * dx0, o + (hi + 1) * dx0]).T
+    ratios = h.ratios
+    return yt.load_amr_grids(grids, hi - lo + 1, bbox=bbox, refine_by=ratios[0] if ratios else 2)
+
+
+def bench_dataset(name: str, size: int, threads: int, repeats: int) -> dict:
+    import yt
+
+    yt.set_log_level(40)
+    h = amrstitch.load(data_file(name))
+    v0, v1 = h.value_range
+    ds = yt_dataset(h)
+    sc = yt.create_scene(ds, ("stream", "value"))
+    src = sc[0]
+    ytf = yt.ColorTransferFunction((v0, v1), grey_opacity=True)
+    xs = np.linspace(v0, v1, len(ytf.funcs[0].y))
+    for ch in range(4):
+        ytf.funcs[ch].y[:] = np.interp(xs, np.linspace(v0, v1, len(TABLE)), TABLE[:, ch])
+    src.set_transfer_function(ytf)
+    src.set_log(False)
+    cam = sc.camera
+    cam.resolution = (size, size)
+    # amrstitch with yt's own view: plane-parallel, same position, focus, up and width.
+    pos = np.asarray(cam.position.to("code_length"))
+    focus = np.asarray(cam.focus.to("code_length"))
+    up = np.asarray(cam.north_vector)
+    width = float(cam.width[1].to("code_length"))
+    camera = amrstitch.Camera.orthographic(pos, focus, up, width, size, size)
+    ext = float(np.max(np.asarray(ds.domain_width.to("code_length"))))
+    tf = amrstitch.TransferFunction(TABLE, v0, v1, unit=ext / 10)
+    t0 = time.perf_counter()
+    mesh = amrstitch.Mesh(h)
+    t_mesh = time.perf_counter() - t0
+
+    out = {"name": name, "cells": h.num_cells, "mesh_s": t_mesh}
+
+    def ours(spc: int, progressive: bool = False):
+        return list(
+            amrstitch.render(
+                mesh, camera, tf, samples_per_cell=spc, threads=threads, progressive=progressive
+            )
+        )
+
+    out["ours_final_s"] = timed(lambda: ours(2), repeats)
+    out["ours_final_10spc_s"] = timed(lambda: ours(10), repeats)
+    passes = ours(2, progressive=True)
+    out["ours_level0_s"] = passes[0].stats["seconds"]
+    out["ours_progressive_s"] = sum(p.stats["seconds"] for p in passes)
+    out["unchained"] = [p.stats["unchained_pixels"] for p in passes]
+    out["peak_segment_bytes"] = max(p.stats["peak_segment_bytes"] for p in passes)
+    for ghost in (False, True):
+        src.set_use_ghost_zones(ghost)
+        out[f"yt_ghost_{ghost}_s"] = timed(sc.render, max(1, repeats - 1))
+    return out
+
+
+def analytic_case(n0: int = 24):
+    """Two levels of a smooth field; returns (hierarchy, field function)."""
+
+    def f(x, y, z):
+        r2 = (x - 0.55) ** 2 + (y - 0.45) ** 2 + (z - 0.5) ** 2
+        return np.exp(-r2 / 0.03) + 0.3 * np.sin(6 * x) * np.cos(5 * y)
+
+    dx0 = 1.0 / n0
+    boxes = []
+    for level, lo, hi, dx in ((0, (0,) * 3, (n0 - 1,) * 3, dx0), (1, (16,) * 3, (31,) * 3, dx0 / 2)):
+        ax = [(np.arange(lo[a], hi[a] + 1) + 0.5) * dx for a in range(3)]
+        x, y, z = np.meshgrid(*ax, indexing="ij")
+        boxes.append((level, lo, hi, f(x, y, z)))
+    return amrstitch.Hierarchy.from_arrays((0, 0, 0), dx0, [2], boxes), f
+
+
+def truth_image(camera, tf, f, lo, hi, steps: int = 4000) -> np.ndarray:
+    W, H = camera.width, camera.height
+    img = np.zeros((H, W, 4))
+    rays = [camera.ray(x, y) for y in range(H) for x in range(W)]
+    o = np.array([r[0] for r in rays])
+    d = np.array([r[1] for r in rays])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1, t2 = (lo - o) / d, (hi - o) / d
+    ta = np.maximum(np.nanmax(np.minimum(t1, t2), axis=1), 0)
+    tb = np.nanmin(np.maximum(t1, t2), axis=1)
+    out = img.reshape(-1, 4)
+    for k in np.nonzero(tb > ta)[0]:
+        dt = (tb[k] - ta[k]) / steps
+        t = ta[k] + (np.arange(steps) + 0.5) * dt
+        p = o[k] + t[:, None] * d[k]
+        c = tf(f(p[:, 0], p[:, 1], p[:, 2]))
+        op = -np.expm1(dt / tf.unit * np.log1p(-np.minimum(c[:, 3], 1 - 1e-16)))
+        T = np.concatenate([[1.0], np.cumprod(1 - op)[:-1]])
+        out[k, :3] = (T[:, None] * op[:, None] * c[:, :3]).sum(0)
+        out[k, 3] = 1 - T[-1] * (1 - op[-1])
+    return img
+
+
+def accuracy(size: int, threads: int) -> list[dict]:
+    h, f = analytic_case()
+    mesh = amrstitch.Mesh(h)
+    lo, hi = np.full(3, 0.5 / 24), np.full(3, 23.5 / 24)
+    camera = amrstitch.Camera.orthographic((2.0, -1.4, 1.7), (0.5, 0.5, 0.5), (0, 0, 1), 1.2, size, size)
+    v0, v1 = h.value_range
+    tf = amrstitch.TransferFunction(TABLE, v0, v1, unit=0.1)
+    truth = truth_image(camera, tf, f, lo, hi)
+    ref = amrstitch.render_image(mesh, camera, tf, quality="reference", threads=threads).image
+    rows = []
+    for mapping in ("linear", "exact"):
+        for spc in (1, 2, 4, 8, 16):
+            t = time.perf_counter()
+            img = amrstitch.render_image(
+                mesh, camera, tf, samples_per_cell=spc, mapping=mapping, threads=threads
+            ).image
+            sec = time.perf_counter() - t
+            rows.append(
+                dict(
+                    mapping=mapping,
+                    spc=spc,
+                    seconds=sec,
+                    rmse_truth=float(np.sqrt(np.mean((img - truth) ** 2))),
+                    max_truth=float(np.abs(img - truth).max()),
+                    rmse_ref=float(np.sqrt(np.mean((img - ref) ** 2))),
+                    max_ref=float(np.abs(img - ref).max()),
+                )
+            )
+    rows.append(
+        dict(
+            mapping="reference",
+            spc=64,
+            seconds=float("nan"),
+            rmse_truth=float(np.sqrt(np.mean((ref - truth) ** 2))),
+            max_truth=float(np.abs(ref - truth).max()),
+            rmse_ref=0.0,
+            max_ref=0.0,
+        )
+    )
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--size", type=int, default=512)
+    ap.add_argument("--threads", type=int, default=0)
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--accuracy-size", type=int, default=64)
+    ap.add_argument("--skip-yt", action="store_true")
+    args = ap.parse_args()
+    if not args.skip_yt:
+        print(f"speed at {args.size}x{args.size}, threads={args.threads or 'all'}")
+        hdr = "dataset | ours final (2 spc) | ours 10 spc | level-0 pass | progressive | yt | yt+ghost"
+        print(hdr + " | yt/ours | yt+ghost/ours | final/level-0 | unchained | peak seg MB")
+        for name in FILES:
+            r = bench_dataset(name, args.size, args.threads, args.repeats)
+            yt0, yt1 = r["yt_ghost_False_s"], r["yt_ghost_True_s"]
+            print(
+                f"{name} | {r['ours_final_s']:.3f} | {r['ours_final_10spc_s']:.3f} | "
+                f"{r['ours_level0_s']:.3f} | {r['ours_progressive_s']:.3f} | {yt0:.3f} | "
+                f"{yt1:.3f} | {yt0 / r['ours_final_s']:.1f} | {yt1 / r['ours_final_s']:.1f} | "
+                f"{r['ours_final_s'] / r['ours_level0_s']:.1f} | {r['unchained']} | "
+                f"{r['peak_segment_bytes'] / 1e6:.2f}"
+            )
+    print(f"\naccuracy at {args.accuracy_size}^2 (premultiplied RGBA)")
+    print("mapping | samples/cell | seconds | RMSE truth | max truth | RMSE ref | max ref")
+    for r in accuracy(args.accuracy_size, args.threads):
+        print(
+            f"{r['mapping']} | {r['spc']} | {r['seconds']:.3f} | {r['rmse_truth']:.2e} | "
+            f"{r['max_truth']:.2e} | {r['rmse_ref']:.2e} | {r['max_ref']:.2e}"
+        )
+
+
+if __name__ == "__main__":
+    main()
