@@ -101,9 +101,51 @@ struct LatticeBox {
 };
 LatticeBox lattice_box(const Hierarchy& h, int level, const Index3& lo, const Index3& hi);
 
+// The careful version: decides near-ties with the exact predicate.
+bool lattice_box_interval_exact(const Ray& r, const LatticeBox& b, double& t_in,
+                                double& t_out);
+
 // Entry and exit t of the box (unclipped); t_out < t_in can happen for a ray through an
-// edge (kept as a chaining link). false: the ray misses.
-bool lattice_box_interval(const Ray& r, const LatticeBox& b, double& t_in, double& t_out);
+// edge (kept as a chaining link). false: the ray misses. Fast path: a plain slab test
+// whose answer is kept unless two planes' t are within rounding of each other.
+inline bool lattice_box_interval(const Ray& r, const LatticeBox& b, double& t_in,
+                                 double& t_out) {
+    double e1 = -INFINITY, e2 = -INFINITY, x1 = INFINITY, x2 = INFINITY;  // best, second
+    double tol = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        if (r.d[k] == 0.0) {
+            if (r.o[k] < b.wlo[k] || r.o[k] >= b.whi[k]) return false;
+            continue;
+        }
+        const double tl = (b.wlo[k] - r.o[k]) * r.invd[k];
+        const double th = (b.whi[k] - r.o[k]) * r.invd[k];
+        const double e = r.d[k] > 0 ? tl : th, x = r.d[k] > 0 ? th : tl;
+        if (e > e1) {
+            e2 = e1;
+            e1 = e;
+        } else if (e > e2) {
+            e2 = e;
+        }
+        if (x < x1) {
+            x2 = x1;
+            x1 = x;
+        } else if (x < x2) {
+            x2 = x;
+        }
+        const double s = std::fabs(tl) + std::fabs(th) +
+                         (std::fabs(b.wlo[k]) + std::fabs(b.whi[k]) + 2 * std::fabs(r.o[k])) *
+                             std::fabs(r.invd[k]);
+        if (s > tol) tol = s;
+    }
+    tol *= 2e-10;
+    if (e1 - x1 > tol) return false;  // clearly missed
+    if (x1 - e1 > tol && e1 - e2 > tol && x2 - x1 > tol) {
+        t_in = e1;  // clearly inside, entry and exit faces unambiguous
+        t_out = x1;
+        return true;
+    }
+    return lattice_box_interval_exact(r, b, t_in, t_out);
+}
 
 // Corner positions and vertex ids of one general (non-box) cell; corner c sits at cube
 // parameters (c & 1, c >> 1 & 1, c >> 2 & 1).
