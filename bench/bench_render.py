@@ -5,8 +5,10 @@ analytic truth.
 
 Speed: for each shared dataset, the same hierarchy (same boxes, same cell-centred
 values) goes to both renderers with the same plane-parallel camera (yt's default view:
-along -(1, 1, 1) over the whole domain), the same colour table and image size, and the
-same number of threads (yt's OpenMP sampler also uses every core by default). yt runs
+along -(1, 1, 1) over the whole domain), a viridis colour ramp over the same value range,
+the same image size, and the same number of threads (yt's OpenMP sampler also uses
+every core by default). yt samples 10 points per cell (its default); amrstitch is timed
+at its default 2 and at 10 samples per cell. yt runs
 with and without ghost zones. Printed: seconds and yt / amrstitch time ratios for the
 complete image, the level-0 pass and the progressive top-down sequence.
 
@@ -16,8 +18,10 @@ midpoint rule to convergence) with the same emission-absorption model, and the i
 error (RMSE and max over premultiplied RGBA) is printed per samples_per_cell and mapping
 against both the truth and amrstitch's converged reference.
 
-Caveat: yt's transfer model differs (first-order alpha per sample, dt normalised to the
-camera depth, 10 samples per cell), so its images are timed but not scored here.
+Open: yt's images are timed but not scored. Its model differs (back-to-front, first-order
+alpha per sample, dt in units of the camera depth width[2], colour tables weighted by the
+alpha table, 10 samples per cell); an equivalent yt transfer function was not set up in
+time.
 """
 
 from __future__ import annotations
@@ -99,10 +103,10 @@ def bench_dataset(name: str, size: int, threads: int, repeats: int) -> dict:
     ds = yt_dataset(h)
     sc = yt.create_scene(ds, ("stream", "value"))
     src = sc[0]
+    # yt's own API for a viridis ramp over the same range (its renderer has no early ray
+    # termination, so its time does not depend on the opacities).
     ytf = yt.ColorTransferFunction((v0, v1), grey_opacity=True)
-    xs = np.linspace(v0, v1, len(ytf.funcs[0].y))
-    for ch in range(4):
-        ytf.funcs[ch].y[:] = np.interp(xs, np.linspace(v0, v1, len(TABLE)), TABLE[:, ch])
+    ytf.map_to_colormap(v0, v1, colormap="viridis")
     src.set_transfer_function(ytf)
     src.set_log(False)
     cam = sc.camera

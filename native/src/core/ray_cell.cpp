@@ -198,8 +198,7 @@ inline bool near(double x, double sx, double y, double sy) {
 
 }  // namespace
 
-bool lattice_box_interval_exact(const Ray& r, const LatticeBox& b, double& t_in,
-                                double& t_out) {
+bool lattice_box_interval_exact(const Ray& r, const LatticeBox& b, double& t_in, double& t_out) {
     double te[3], tx[3], se[3], sx[3];
     int64_t pe[3], px[3];
     bool active[3];

@@ -102,14 +102,12 @@ struct LatticeBox {
 LatticeBox lattice_box(const Hierarchy& h, int level, const Index3& lo, const Index3& hi);
 
 // The careful version: decides near-ties with the exact predicate.
-bool lattice_box_interval_exact(const Ray& r, const LatticeBox& b, double& t_in,
-                                double& t_out);
+bool lattice_box_interval_exact(const Ray& r, const LatticeBox& b, double& t_in, double& t_out);
 
 // Entry and exit t of the box (unclipped); t_out < t_in can happen for a ray through an
 // edge (kept as a chaining link). false: the ray misses. Fast path: a plain slab test
 // whose answer is kept unless two planes' t are within rounding of each other.
-inline bool lattice_box_interval(const Ray& r, const LatticeBox& b, double& t_in,
-                                 double& t_out) {
+inline bool lattice_box_interval(const Ray& r, const LatticeBox& b, double& t_in, double& t_out) {
     double e1 = -INFINITY, e2 = -INFINITY, x1 = INFINITY, x2 = INFINITY;  // best, second
     double tol = 0.0;
     for (int k = 0; k < 3; ++k) {

@@ -37,9 +37,7 @@ struct RegionMarch {
     Vec3 org, dx, inv;   // hierarchy origin, the level's dx and 1 / dx
     // Lattice plane coordinate: the same expression as Hierarchy::cell_centre, so the
     // value is bit-identical to every other code path's (rule 1 in ray_cell.h).
-    double coord(int k, int64_t i) const {
-        return org[k] + (static_cast<double>(i) + 0.5) * dx[k];
-    }
+    double coord(int k, int64_t i) const { return org[k] + (static_cast<double>(i) + 0.5) * dx[k]; }
 };
 
 // Integrates [a, b] (inside the region) cube by cube. Inside an axis-aligned cube the
@@ -74,8 +72,8 @@ void march_region(const Ray& ray, double a, double b, const RegionMarch& R, cons
             tn[k] = INFINITY;
         }
     }
-    int64_t base = (c[0] - R.blo[0]) + R.stride[1] * (c[1] - R.blo[1]) +
-                   R.stride[2] * (c[2] - R.blo[2]);
+    int64_t base =
+        (c[0] - R.blo[0]) + R.stride[1] * (c[1] - R.blo[1]) + R.stride[2] * (c[2] - R.blo[2]);
     const int64_t sx = R.stride[1], sxy = R.stride[2];
     double t = a;
     double v[8];

@@ -39,8 +39,8 @@ struct Accum {
         if (a < 1.0) {
             // log1p(-a) and -expm1(x) by short series where they are small (relative
             // error below 1e-13), plain log / exp elsewhere: same values, half the cost.
-            const double lg = a < 1e-3 ? -a * (1.0 + a * (0.5 + a * (1.0 / 3 + a * 0.25)))
-                                       : std::log(1.0 - a);
+            const double lg =
+                a < 1e-3 ? -a * (1.0 + a * (0.5 + a * (1.0 / 3 + a * 0.25))) : std::log(1.0 - a);
             const double x = ds * lg;
             o = x > -1e-3 ? -x * (1.0 + x * (0.5 + x * (1.0 / 6 + x * (1.0 / 24))))
                           : 1.0 - std::exp(x);
