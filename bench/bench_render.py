@@ -154,7 +154,8 @@ def analytic_case(n0: int = 24):
 
     dx0 = 1.0 / n0
     boxes = []
-    for level, lo, hi, dx in ((0, (0,) * 3, (n0 - 1,) * 3, dx0), (1, (16,) * 3, (31,) * 3, dx0 / 2)):
+    layout = ((0, (0,) * 3, (n0 - 1,) * 3, dx0), (1, (16,) * 3, (31,) * 3, dx0 / 2))
+    for level, lo, hi, dx in layout:
         ax = [(np.arange(lo[a], hi[a] + 1) + 0.5) * dx for a in range(3)]
         x, y, z = np.meshgrid(*ax, indexing="ij")
         boxes.append((level, lo, hi, f(x, y, z)))
@@ -188,7 +189,8 @@ def accuracy(size: int, threads: int) -> list[dict]:
     h, f = analytic_case()
     mesh = amrstitch.Mesh(h)
     lo, hi = np.full(3, 0.5 / 24), np.full(3, 23.5 / 24)
-    camera = amrstitch.Camera.orthographic((2.0, -1.4, 1.7), (0.5, 0.5, 0.5), (0, 0, 1), 1.2, size, size)
+    eye, centre = (2.0, -1.4, 1.7), (0.5, 0.5, 0.5)
+    camera = amrstitch.Camera.orthographic(eye, centre, (0, 0, 1), 1.2, size, size)
     v0, v1 = h.value_range
     tf = amrstitch.TransferFunction(TABLE, v0, v1, unit=0.1)
     truth = truth_image(camera, tf, f, lo, hi)
@@ -236,8 +238,9 @@ def main() -> None:
     args = ap.parse_args()
     if not args.skip_yt:
         print(f"speed at {args.size}x{args.size}, threads={args.threads or 'all'}")
-        hdr = "dataset | ours final (2 spc) | ours 10 spc | level-0 pass | progressive | yt | yt+ghost"
-        print(hdr + " | yt/ours | yt+ghost/ours | final/level-0 | unchained | peak seg MB")
+        hdr = "dataset | ours final (2 spc) | ours 10 spc | level-0 pass | progressive"
+        hdr += " | yt | yt+ghost | yt/ours | yt+ghost/ours | final/level-0 | unchained"
+        print(hdr + " | peak seg MB")
         for name in FILES:
             r = bench_dataset(name, args.size, args.threads, args.repeats)
             yt0, yt1 = r["yt_ghost_False_s"], r["yt_ghost_True_s"]
