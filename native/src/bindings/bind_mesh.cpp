@@ -125,7 +125,7 @@ eight vertex references. The interpolant is continuous across every level bounda
                     out.append(py::dict(py::arg("level") = c.level,
                                         py::arg("cube") = py::make_tuple(cube[0], cube[1], cube[2]),
                                         py::arg("shape") = static_cast<int>(c.shape),
-                                        py::arg("split") = c.split, py::arg("vertex") = c.vertex,
+                                        py::arg("split") = c.split(), py::arg("vertex") = cc.vertex,
                                         py::arg("position") = pos));
                 }
                 return out;
@@ -150,7 +150,7 @@ eight vertex references. The interpolant is continuous across every level bounda
                                 cc.position[static_cast<size_t>(k)][static_cast<size_t>(a)];
                     q(i, 0) = c.level;
                     q(i, 1) = static_cast<int64_t>(c.shape);
-                    q(i, 2) = c.split;
+                    q(i, 2) = c.split();
                     q(i, 3) = c.removed_at;
                     for (int a = 0; a < 3; ++a) q(i, 4 + a) = cube[static_cast<size_t>(a)];
                 }

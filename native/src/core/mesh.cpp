@@ -63,26 +63,35 @@ int64_t union_cells(const std::vector<IndexBox>& boxes) {
     return total;
 }
 
+// The six cube faces as (s, t) corner quadruples, ordered so that s, t and the direction
+// towards the inside form a right-handed frame like the cube's (u, v, w).
+constexpr int kSplitFaces[6][4] = {{0, 2, 4, 6}, {1, 5, 3, 7}, {0, 4, 1, 5},
+                                   {2, 3, 6, 7}, {0, 1, 2, 3}, {4, 6, 5, 7}};
+
 }  // namespace
 
 Mesh::Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level)
     : hierarchy_(std::move(hierarchy)) {
     const int finest = hierarchy_->num_levels() - 1;
     max_level_ = (max_level < 0 || max_level > finest) ? finest : max_level;
+    if (hierarchy_->num_cells() >= (size_t(1) << 31)) {
+        throw HierarchyError(hierarchy_->source() +
+                             ": more than 2^31 cells; vertex ids would overflow");
+    }
+    for (int l = 0; l <= max_level_; ++l) {
+        const Level& lev = hierarchy_->level(l);
+        for (size_t b = 0; b < lev.boxes.size(); ++b) {
+            box_starts_.push_back({lev.offsets[b], l, static_cast<int32_t>(b)});
+        }
+    }
+    std::sort(box_starts_.begin(), box_starts_.end(),
+              [](const BoxStart& a, const BoxStart& b) { return a.offset < b.offset; });
     search_radius_.assign(static_cast<size_t>(max_level_ + 1), 1);
     lookup_.resize(static_cast<size_t>(max_level_ + 1));
     for (int l = 0; l <= max_level_; ++l) build_level(l);
-    std::unordered_map<size_t, uint32_t>().swap(vertex_map_);
-}
-
-uint32_t Mesh::vertex_id(int level, const CellRef& ref) {
-    auto it = vertex_map_.find(ref.value_index);
-    if (it != vertex_map_.end()) return it->second;
-    const size_t box_start = hierarchy_->level(level).offsets[static_cast<size_t>(ref.box)];
-    const uint32_t id = static_cast<uint32_t>(vertices_.size());
-    vertices_.push_back({level, ref.box, static_cast<uint32_t>(ref.value_index - box_start)});
-    vertex_map_.emplace(ref.value_index, id);
-    return id;
+    cells_.shrink_to_fit();
+    regions_.shrink_to_fit();
+    apexes_.shrink_to_fit();
 }
 
 bool Mesh::covered(int l, const Index3& p) const {
@@ -149,56 +158,77 @@ void Mesh::build_level(int l) {
     }
 }
 
-void Mesh::emit_shell_cube(int l, int b, const Index3& cube) {
+Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube) const {
+    CubeCorners out;
     const Level& lev = hierarchy_->level(l);
-    ExplicitCell cell;
-    cell.level = static_cast<int16_t>(l);
-    bool owner_checked = false, all_real = true, any_covered = false;
-    double displacement = 0;
-    for (int c = 0; c < 8; ++c) {
-        const Index3 p = add(cube, kCornerOffset[static_cast<size_t>(c)]);
-        if (!lev.domain.contains(p)) return;
-        CellRef ref = hierarchy_->find(l, p);
-        int rep_level = l;
-        if (ref.valid()) {
-            // The box of the first real corner owns the cube, so each cube is emitted once.
-            if (!owner_checked) {
-                if (ref.box != b) return;
-                owner_checked = true;
-            }
-            any_covered = any_covered || covered(l, p);
+    for (size_t c = 0; c < 8; ++c) {
+        const Index3 p = add(cube, kCornerOffset[c]);
+        if (!lev.domain.contains(p)) return out;
+        out.ref[c] = hierarchy_->find(l, p);
+        out.level[c] = l;
+        if (out.ref[c].valid()) {
+            out.any_covered = out.any_covered || covered(l, p);
         } else {
-            all_real = false;
-            if (!representative(l, p, rep_level, ref)) return;
-            // How far the representative sits from the lattice point, in level-l cells.
-            const Vec3 centre = hierarchy_->cell_centre(l, p);
-            const Level& rl = hierarchy_->level(rep_level);
-            const IndexBox& rb = rl.boxes[static_cast<size_t>(ref.box)];
-            const int64_t off =
-                static_cast<int64_t>(ref.value_index - rl.offsets[static_cast<size_t>(ref.box)]);
-            const Index3 q{rb.lo[0] + off % rb.extent(0),
-                           rb.lo[1] + (off / rb.extent(0)) % rb.extent(1),
-                           rb.lo[2] + off / (rb.extent(0) * rb.extent(1))};
-            const Vec3 qc = hierarchy_->cell_centre(rep_level, q);
-            for (int a = 0; a < 3; ++a)
-                displacement = std::max(displacement, std::abs(qc[a] - centre[a]) / lev.dx[a]);
+            out.all_real = false;
+            if (!representative(l, p, out.level[c], out.ref[c])) return out;
         }
-        cell.vertex[static_cast<size_t>(c)] = vertex_id(rep_level, ref);
     }
-    cell.shape = shape_of(cell.vertex, all_real);
-    cell.removed_at = any_covered ? l + 1 : kForever;
+    out.valid = true;
+    return out;
+}
+
+CellCorners Mesh::corners_of_cube(int l, const Index3& cube) const {
+    const CubeCorners r = resolve(l, cube);
+    CellCorners cc;
+    for (size_t c = 0; c < 8; ++c) {
+        cc.vertex[c] = static_cast<uint32_t>(r.ref[c].value_index);
+        cc.value[c] = hierarchy_->values()[r.ref[c].value_index];
+        cc.position[c] = vertex_position(cc.vertex[c]);
+    }
+    return cc;
+}
+
+void Mesh::emit_shell_cube(int l, int b, const Index3& cube) {
+    // The box of the first real corner owns the cube, so each cube is emitted once.
+    const Level& lev = hierarchy_->level(l);
+    for (size_t c = 0; c < 8; ++c) {
+        const Index3 p = add(cube, kCornerOffset[c]);
+        if (!lev.domain.contains(p)) return;
+        const CellRef ref = hierarchy_->find(l, p);
+        if (ref.valid()) {
+            if (ref.box != b) return;
+            break;
+        }
+    }
+    const CubeCorners r = resolve(l, cube);
+    if (!r.valid) return;
+    ExplicitCell cell;
+    cell.cube = {static_cast<int32_t>(cube[0]), static_cast<int32_t>(cube[1]),
+                 static_cast<int32_t>(cube[2])};
+    cell.level = static_cast<int16_t>(l);
+    cell.removed_at = r.any_covered ? l + 1 : kForever;
+    const CellCorners cc = corners_of_cube(l, cube);
+    cell.shape = shape_of(cc.vertex, r.all_real);
+    // How far representatives sit from their lattice points bounds the point-location search.
+    double displacement = 0;
+    for (size_t c = 0; c < 8; ++c) {
+        const Vec3 lattice = hierarchy_->cell_centre(l, add(cube, kCornerOffset[c]));
+        for (int a = 0; a < 3; ++a) {
+            displacement =
+                std::max(displacement, std::abs(cc.position[c][a] - lattice[a]) / lev.dx[a]);
+        }
+    }
     int& radius = search_radius_[static_cast<size_t>(l)];
     radius = std::max(radius, static_cast<int>(std::ceil(displacement)) + 1);
-    if (cell.shape != CellShape::DualHex && folds(cell)) {
-        emit_split(cell, cube);
+    if (cell.shape != CellShape::DualHex && folds(cc, l)) {
+        emit_split(cell, cc);
     } else {
         cells_.push_back(cell);
     }
 }
 
-bool Mesh::folds(const ExplicitCell& cell) const {
-    const CellCorners cc = corners(cell);
-    const Vec3& dx = hierarchy_->level(cell.level).dx;
+bool Mesh::folds(const CellCorners& cc, int level) const {
+    const Vec3& dx = hierarchy_->level(level).dx;
     const double tol = -1e-9 * dx[0] * dx[1] * dx[2];
     for (int k = 0; k <= 2; ++k)
         for (int j = 0; j <= 2; ++j)
@@ -209,20 +239,16 @@ bool Mesh::folds(const ExplicitCell& cell) const {
     return false;
 }
 
-void Mesh::emit_split(const ExplicitCell& cell, const Index3& cube) {
+void Mesh::emit_split(const ExplicitCell& cell, const CellCorners& cc) {
     ++folded_cubes_;
-    const CellCorners cc = corners(cell);
-    // The six faces as (s, t) corner quadruples, ordered so that s, t and the direction
-    // towards the apex form a right-handed frame like the cube's (u, v, w).
-    static constexpr int kFaces[6][4] = {{0, 2, 4, 6}, {1, 5, 3, 7}, {0, 4, 1, 5},
-                                         {2, 3, 6, 7}, {0, 1, 2, 3}, {4, 6, 5, 7}};
-    std::vector<std::array<int, 4>> faces;
-    for (const auto& f : kFaces) {
+    const Index3 cube = cube_of(cell);
+    std::vector<int> faces;
+    for (int n = 0; n < 6; ++n) {
         std::array<uint32_t, 4> ids;
-        for (size_t n = 0; n < 4; ++n) ids[n] = cell.vertex[static_cast<size_t>(f[n])];
+        for (size_t k = 0; k < 4; ++k) ids[k] = cc.vertex[static_cast<size_t>(kSplitFaces[n][k])];
         std::sort(ids.begin(), ids.end());
         if (std::unique(ids.begin(), ids.end()) - ids.begin() < 3) continue;  // no area
-        faces.push_back({f[0], f[1], f[2], f[3]});
+        faces.push_back(n);
     }
     // The apex must see every face from inside. Try points of the cube's own map and
     // keep the one whose worst piece has the largest Jacobian.
@@ -230,9 +256,10 @@ void Mesh::emit_split(const ExplicitCell& cell, const Index3& cube) {
     const double unit = dx[0] * dx[1] * dx[2];
     auto worst_jacobian = [&](const Vec3& q) {
         double worst = std::numeric_limits<double>::infinity();
-        for (const auto& f : faces) {
+        for (int f : faces) {
             std::array<Vec3, 8> p;
-            for (size_t n = 0; n < 4; ++n) p[n] = cc.position[static_cast<size_t>(f[n])];
+            for (size_t n = 0; n < 4; ++n)
+                p[n] = cc.position[static_cast<size_t>(kSplitFaces[f][n])];
             for (size_t n = 4; n < 8; ++n) p[n] = q;
             for (double h : {0.05, 0.5, 0.95})
                 for (double t : {0.0, 0.5, 1.0})
@@ -262,24 +289,13 @@ void Mesh::emit_split(const ExplicitCell& cell, const Index3& cube) {
     }
     // Value and position of the apex come from the same trilinear weights, so a field
     // linear in space stays exactly linear.
-    const Apex apex{trilinear_position(cc.position, best_t), trilinear_value(cc.value, best_t),
-                    cube};
-    const uint32_t q = static_cast<uint32_t>(vertices_.size());
-    vertices_.push_back({-1, static_cast<int32_t>(apexes_.size()), 0});
-    apexes_.push_back(apex);
-    for (const auto& f : faces) {
+    apexes_.push_back({trilinear_position(cc.position, best_t), trilinear_value(cc.value, best_t)});
+    for (int f : faces) {
         ExplicitCell piece = cell;
-        piece.split = true;
-        piece.vertex = {cell.vertex[static_cast<size_t>(f[0])],
-                        cell.vertex[static_cast<size_t>(f[1])],
-                        cell.vertex[static_cast<size_t>(f[2])],
-                        cell.vertex[static_cast<size_t>(f[3])],
-                        q,
-                        q,
-                        q,
-                        q};
-        std::array<uint32_t, 4> ids = {piece.vertex[0], piece.vertex[1], piece.vertex[2],
-                                       piece.vertex[3]};
+        piece.apex = static_cast<int32_t>(apexes_.size() - 1);
+        piece.face = static_cast<uint8_t>(f);
+        std::array<uint32_t, 4> ids;
+        for (size_t k = 0; k < 4; ++k) ids[k] = cc.vertex[static_cast<size_t>(kSplitFaces[f][k])];
         std::sort(ids.begin(), ids.end());
         piece.shape = std::unique(ids.begin(), ids.end()) - ids.begin() == 4
                           ? CellShape::Pyramid
@@ -289,43 +305,41 @@ void Mesh::emit_split(const ExplicitCell& cell, const Index3& cube) {
 }
 
 Vec3 Mesh::vertex_position(uint32_t v) const {
-    const Vertex& vx = vertices_[v];
-    if (vx.level < 0) return apexes_[static_cast<size_t>(vx.box)].position;
-    const IndexBox& box = hierarchy_->level(vx.level).boxes[static_cast<size_t>(vx.box)];
-    const int64_t off = vx.offset, nx = box.extent(0), ny = box.extent(1);
+    const size_t n = hierarchy_->num_cells();
+    if (v >= n) return apexes_[v - n].position;
+    auto it = std::upper_bound(box_starts_.begin(), box_starts_.end(), size_t(v),
+                               [](size_t x, const BoxStart& s) { return x < s.offset; });
+    --it;
+    const IndexBox& box = hierarchy_->level(it->level).boxes[static_cast<size_t>(it->box)];
+    const int64_t off = static_cast<int64_t>(v - it->offset), nx = box.extent(0),
+                  ny = box.extent(1);
     const Index3 p{box.lo[0] + off % nx, box.lo[1] + (off / nx) % ny, box.lo[2] + off / (nx * ny)};
-    return hierarchy_->cell_centre(vx.level, p);
+    return hierarchy_->cell_centre(it->level, p);
 }
 
 double Mesh::vertex_value(uint32_t v) const {
-    const Vertex& vx = vertices_[v];
-    if (vx.level < 0) return apexes_[static_cast<size_t>(vx.box)].value;
-    return hierarchy_->box_data(vx.level, vx.box)[vx.offset];
+    const size_t n = hierarchy_->num_cells();
+    return v >= n ? apexes_[v - n].value : hierarchy_->values()[v];
 }
 
 CellCorners Mesh::corners(const ExplicitCell& cell) const {
+    const CellCorners cube = corners_of_cube(cell.level, cube_of(cell));
+    if (!cell.split()) return cube;
     CellCorners out;
-    for (size_t c = 0; c < 8; ++c) {
-        out.vertex[c] = cell.vertex[c];
-        out.position[c] = vertex_position(cell.vertex[c]);
-        out.value[c] = vertex_value(cell.vertex[c]);
+    for (size_t k = 0; k < 4; ++k) {
+        const size_t c = static_cast<size_t>(kSplitFaces[cell.face][k]);
+        out.vertex[k] = cube.vertex[c];
+        out.position[k] = cube.position[c];
+        out.value[k] = cube.value[c];
+    }
+    const Apex& apex = apexes_[static_cast<size_t>(cell.apex)];
+    for (size_t k = 4; k < 8; ++k) {
+        out.vertex[k] =
+            static_cast<uint32_t>(hierarchy_->num_cells() + static_cast<size_t>(cell.apex));
+        out.position[k] = apex.position;
+        out.value[k] = apex.value;
     }
     return out;
-}
-
-Index3 Mesh::cube_of(const ExplicitCell& cell) const {
-    if (cell.split) return apexes_[static_cast<size_t>(vertices_[cell.vertex[4]].box)].cube;
-    for (size_t c = 0; c < 8; ++c) {
-        const Vertex& vx = vertices_[cell.vertex[c]];
-        if (vx.level != cell.level) continue;
-        const IndexBox& box = hierarchy_->level(vx.level).boxes[static_cast<size_t>(vx.box)];
-        const int64_t off = vx.offset, nx = box.extent(0), ny = box.extent(1);
-        const Index3 p{box.lo[0] + off % nx, box.lo[1] + (off / nx) % ny,
-                       box.lo[2] + off / (nx * ny)};
-        const Index3& o = kCornerOffset[c];
-        return {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
-    }
-    return {0, 0, 0};  // unreachable: every explicit cell has a real corner
 }
 
 int64_t Mesh::cube_key(const Index3& c) const {
@@ -548,7 +562,7 @@ std::array<double, 2> Mesh::jacobian_range(bool boundary) const {
 size_t Mesh::memory_bytes() const {
     size_t bytes = sizeof(Mesh) + regions_.capacity() * sizeof(RegularRegion) +
                    cells_.capacity() * sizeof(ExplicitCell) +
-                   vertices_.capacity() * sizeof(Vertex) + apexes_.capacity() * sizeof(Apex) +
+                   box_starts_.capacity() * sizeof(BoxStart) + apexes_.capacity() * sizeof(Apex) +
                    search_radius_.capacity() * sizeof(int);
     for (const RegularRegion& r : regions_) bytes += r.holes.capacity() * sizeof(IndexBox);
     for (const auto& v : lookup_) bytes += v.capacity() * sizeof(CellKey);

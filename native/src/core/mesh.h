@@ -6,11 +6,13 @@
 //  - RegularRegion: the cubes whose 8 corners all lie in one box (implicit, structured).
 //    Cubes with a corner covered by the next finer level form `holes`.
 //  - ExplicitCell: every other emitted cube (box borders, cubes between touching boxes,
-//    stitch cells with coarse corners), stored as 8 vertex references.
+//    stitch cells with coarse corners), stored as its lattice cube only (24 bytes): the
+//    corners are references to hierarchy cells, resolved on demand, never copies.
 //
 // Corner order: corner c sits at cube parameters (c & 1, (c >> 1) & 1, (c >> 2) & 1), i.e.
-// bit 0 is x. Vertices are cells of the hierarchy; a vertex id is stable for a mesh and
-// two corners share a vertex id exactly when they share a representative cell.
+// bit 0 is x. Vertices are cells of the hierarchy: a vertex id is the cell's index in
+// Hierarchy::values() (apexes of split cubes follow after the last cell), so two corners
+// share a vertex id exactly when they share a representative cell.
 //
 // Lifetime (top-down progressive rendering, paper section 6): a cell of level l is part
 // of pass k (levels 0..k rendered) when l <= k < removed_at. removed_at is l + 1 for a
@@ -22,7 +24,6 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
-#include <unordered_map>
 #include <vector>
 
 #include "core/hierarchy.h"
@@ -55,11 +56,13 @@ struct RegularRegion {
 };
 
 struct ExplicitCell {
-    std::array<uint32_t, 8> vertex;  // vertex ids (see Mesh::vertex_*)
+    std::array<int32_t, 3> cube{0, 0, 0};  // lattice cube (lower corner) of its level
     int16_t level = 0;
     CellShape shape = CellShape::DualHex;
+    uint8_t face = 0;  // split pieces: the cube face (0..5) that is the piece's base
     int32_t removed_at = kForever;
-    bool split = false;  // a piece of a folded cube; vertex[4..7] is the apex
+    int32_t apex = -1;  // split pieces: index of the shared apex; corners 4..7 are the apex
+    bool split() const { return apex >= 0; }
 };
 
 struct CellCounts {
@@ -107,30 +110,36 @@ class Mesh {
     // Explicit complete-mesh cells holding p (for diagnostics): indices into explicit_cells().
     std::vector<size_t> explicit_cells_at(const Vec3& p) const;
 
-    // Lattice cube (lower corner) of an explicit cell, derived from a real corner.
-    Index3 cube_of(const ExplicitCell& cell) const;
+    Index3 cube_of(const ExplicitCell& cell) const {
+        return {cell.cube[0], cell.cube[1], cell.cube[2]};
+    }
 
   private:
-    struct Vertex {
-        int32_t level;  // -1: an apex of a split cube, `box` indexes apexes_
-        int32_t box;
-        uint32_t offset;  // inside the box's x-fastest array
-    };
     struct Apex {
         Vec3 position;
         double value;
-        Index3 cube;  // the lattice cube that was split
+    };
+    struct BoxStart {
+        size_t offset;  // first value index of the box
+        int32_t level, box;
+    };
+    // Representatives of the 8 corners of one lattice cube.
+    struct CubeCorners {
+        std::array<CellRef, 8> ref;
+        std::array<int, 8> level;
+        bool all_real = true, any_covered = false, valid = false;
     };
     struct CellKey {
         int64_t key;
         uint32_t cell;
     };
 
-    uint32_t vertex_id(int level, const CellRef& ref);
+    CubeCorners resolve(int l, const Index3& cube) const;
+    CellCorners corners_of_cube(int l, const Index3& cube) const;
     void build_level(int l);
     void emit_shell_cube(int l, int b, const Index3& cube);
-    bool folds(const ExplicitCell& cell) const;
-    void emit_split(const ExplicitCell& cell, const Index3& cube);
+    bool folds(const CellCorners& cc, int level) const;
+    void emit_split(const ExplicitCell& cell, const CellCorners& cc);
     bool covered(int l, const Index3& p) const;
     // Finest cell at level <= l holding the centre of lattice point p of level l.
     bool representative(int l, const Index3& p, int& rep_level, CellRef& ref) const;
@@ -143,10 +152,9 @@ class Mesh {
     int max_level_ = 0;
     std::vector<RegularRegion> regions_;
     std::vector<ExplicitCell> cells_;
-    std::vector<Vertex> vertices_;
+    std::vector<BoxStart> box_starts_;  // sorted by offset: value index -> level and box
     std::vector<Apex> apexes_;
     size_t folded_cubes_ = 0;
-    std::unordered_map<size_t, uint32_t> vertex_map_;  // value index -> id, during build
     std::vector<int> search_radius_;  // per level, in lattice cubes, for point location
     // Built on first use by sample()/containing_cells() only.
     mutable std::vector<std::vector<CellKey>> lookup_;
