@@ -1,0 +1,81 @@
+"""Readers and writers for AMR files; ``load`` picks the format from the path.
+
+Formats:
+- AMReX / BoxLib plotfile: the folder, or its ``Header`` file (module ``plotfile``).
+- AMRClaw frame: ``fort.tNNNN``, ``fort.qNNNN`` or ``fort.bNNNN`` (module ``amrclaw``).
+- amrstitch ``.npz`` (module ``npz``; format documented there).
+
+Every reader reads only the chosen field (default: the file's first field; for AMRClaw
+component 0, which is density in the Euler examples) and only levels <= max_level, and
+raises amrstitch.HierarchyError naming the file (and level and box) on bad input. The
+returned Hierarchy reports what it holds in ``memory_bytes``.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from pathlib import Path
+
+from .._core import Hierarchy
+from ._common import fail
+from .amrclaw import read_amrclaw, write_amrclaw
+from .npz import read_npz, save_npz
+from .plotfile import read_header, read_plotfile, write_plotfile
+
+_CLAW = re.compile(r"fort\.[tqb]\d+")
+
+
+def detect_format(path: str | os.PathLike) -> str:
+    """'plotfile', 'amrclaw' or 'npz' for a path, or HierarchyError."""
+    p = Path(path)
+    if not p.exists():
+        raise fail(p, "no such file or folder")
+    if p.is_dir():
+        if (p / "Header").is_file():
+            return "plotfile"
+        raise fail(p, "folder without a plotfile Header (give a plotfile folder or a file)")
+    if p.name == "Header":
+        return "plotfile"
+    if _CLAW.fullmatch(p.name):
+        return "amrclaw"
+    if p.suffix.lower() == ".npz":
+        return "npz"
+    with open(p, "rb") as f:
+        magic = f.read(4)
+    if magic.startswith(b"PK"):
+        return "npz"
+    raise fail(p, "unknown format (expected a plotfile, fort.t/q/bNNNN or .npz)")
+
+
+def load(
+    path: str | os.PathLike, field: str | int | None = None, max_level: int | None = None
+) -> Hierarchy:
+    """Load one field of an AMR file into a validated Hierarchy.
+
+    path: plotfile folder or its Header, AMRClaw fort.t/q/bNNNN, or an amrstitch .npz.
+    field: a name from the file (see ``Hierarchy.fields``), a component index, or None
+    for the first field. max_level: highest level to read (None = all); finer levels
+    are not read at all.
+    """
+    if max_level is not None and int(max_level) < 0:
+        raise fail(path, f"max_level {max_level} is negative")
+    kind = detect_format(path)
+    if kind == "plotfile":
+        return read_plotfile(path, field, max_level)
+    if kind == "amrclaw":
+        return read_amrclaw(path, field, max_level)
+    return read_npz(path, field, max_level)
+
+
+__all__ = [
+    "detect_format",
+    "load",
+    "read_amrclaw",
+    "read_header",
+    "read_npz",
+    "read_plotfile",
+    "save_npz",
+    "write_amrclaw",
+    "write_plotfile",
+]

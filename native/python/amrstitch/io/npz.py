@@ -1,0 +1,187 @@
+"""amrstitch's own .npz hierarchy format (version 1), for scripting.
+
+A plain numpy ``.npz`` archive (``np.savez``, optionally compressed), no pickles:
+
+============  ===========  ==========================================================
+key           dtype/shape  meaning
+============  ===========  ==========================================================
+format        str ()       "amrstitch-hierarchy"
+version       int64 ()     1
+origin        f8 (3,)      world position of level-0 index (0, 0, 0)'s lower corner
+dx0           f8 (3,)      level-0 cell size
+ratios        i8 (L-1,)    ratios[l] refines level l into l+1
+domain        i8 (2, 3)    physical domain, inclusive lo/hi in level-0 indices
+levels        i8 (n,)      level of each box (boxes sorted by level)
+boxes         i8 (n, 2, 3) inclusive lo/hi of each box in its level's indices
+offsets       i8 (n+1,)    box b's values are values[offsets[b]:offsets[b+1]]
+values        f8 (N,)      cell values of all boxes, each box x fastest (Fortran order)
+field         str ()       the field the values are
+fields        str (k,)     all fields of the file it came from
+time          f8 ()        simulation time
+source        str ()       where the data came from (informational)
+============  ===========  ==========================================================
+
+Cell (i, j, k) of level l spans origin + (i, j, k) * dx(l) .. origin + (i+1, j+1, k+1)
+* dx(l), dx(l) = dx0 / prod(ratios[:l]). NaN means "no data"; infinities are rejected.
+The reader checks every array's claimed size against the archive before reading it.
+"""
+
+from __future__ import annotations
+
+import os
+import zipfile
+import zlib
+from pathlib import Path
+
+import numpy as np
+
+from .._core import Hierarchy, HierarchyError
+from ._common import build, choose_field, fail, file_size
+
+FORMAT = "amrstitch-hierarchy"
+VERSION = 1
+_DEFLATE_MAX_RATIO = 1100  # deflate cannot expand more than ~1032:1
+
+
+def save_npz(hierarchy: Hierarchy, path: str | os.PathLike, *, compress: bool = False) -> Path:
+    """Write a Hierarchy to the .npz format above; returns the path written."""
+    h = hierarchy
+    levels, boxes, chunks = [], [], []
+    for lev in range(h.num_levels):
+        bx = h.boxes(lev)
+        for b in range(len(bx)):
+            levels.append(lev)
+            boxes.append(bx[b])
+            chunks.append(np.asarray(h.data(lev, b)).ravel(order="F"))
+    sizes = np.array([c.size for c in chunks], dtype=np.int64)
+    out = dict(
+        format=np.array(FORMAT),
+        version=np.array(VERSION, dtype=np.int64),
+        origin=np.array(h.origin, dtype=np.float64),
+        dx0=np.array(h.dx(0), dtype=np.float64),
+        ratios=np.array(h.ratios, dtype=np.int64).reshape(-1),
+        domain=np.array(h.domain(0), dtype=np.int64),
+        levels=np.array(levels, dtype=np.int64),
+        boxes=np.array(boxes, dtype=np.int64).reshape(-1, 2, 3),
+        offsets=np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64),
+        values=np.concatenate(chunks).astype(np.float64),
+        field=np.array(h.field),
+        fields=np.array(list(h.fields)),
+        time=np.array(h.time, dtype=np.float64),
+        source=np.array(h.source),
+    )
+    p = Path(path)
+    with open(p, "wb") as f:  # a file object keeps numpy from appending ".npz"
+        (np.savez_compressed if compress else np.savez)(f, **out)
+    return p
+
+
+def _read_members(path: Path) -> dict[str, np.ndarray]:
+    size = file_size(path)
+    if size == 0:
+        raise fail(path, "empty file")
+    out = {}
+    try:
+        with zipfile.ZipFile(path) as z:
+            for info in z.infolist():
+                name = info.filename.removesuffix(".npy")
+                if info.header_offset + info.compress_size > size:
+                    raise fail(path, f"array {name!r} lies beyond the end of the file")
+                with z.open(info) as f:
+                    version = np.lib.format.read_magic(f)
+                    if version == (1, 0):
+                        shape, fortran, dtype = np.lib.format.read_array_header_1_0(f)
+                    else:
+                        shape, fortran, dtype = np.lib.format.read_array_header_2_0(f)
+                    if dtype.hasobject:
+                        raise fail(path, f"array {name!r} holds Python objects (not allowed)")
+                    nbytes = int(np.prod(shape, dtype=np.float64)) * dtype.itemsize
+                    bound = info.compress_size * (
+                        1 if info.compress_type == zipfile.ZIP_STORED else _DEFLATE_MAX_RATIO
+                    )
+                    if nbytes > info.file_size or nbytes > bound:
+                        raise fail(
+                            path,
+                            f"array {name!r} claims {nbytes} bytes, the archive holds "
+                            f"{info.compress_size}",
+                        )
+                    data = f.read(nbytes)
+                    if len(data) != nbytes:
+                        raise fail(path, f"array {name!r} is truncated")
+                    arr = np.frombuffer(data, dtype=dtype)
+                    out[name] = arr.reshape(shape, order="F" if fortran else "C")
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError) as e:
+        raise fail(path, f"not a valid .npz archive ({e})") from None
+    except HierarchyError:
+        raise
+    except (ValueError, OSError, zlib.error) as e:
+        raise fail(path, f"corrupt .npz archive ({e})") from None
+    return out
+
+
+def _get(path: Path, m: dict, key: str, kind: str, ndim: int) -> np.ndarray:
+    if key not in m:
+        raise fail(path, f"missing array {key!r} (not an amrstitch .npz file?)")
+    a = m[key]
+    if a.dtype.kind not in kind or a.ndim != ndim:
+        raise fail(path, f"array {key!r} has dtype {a.dtype} and {a.ndim} dimensions")
+    return a
+
+
+def read_npz(
+    path: str | os.PathLike, field: str | int | None = None, max_level: int | None = None
+) -> Hierarchy:
+    """Load an amrstitch .npz (see the module docstring) up to max_level."""
+    p = Path(path)
+    m = _read_members(p)
+    fmt = str(_get(p, m, "format", "U", 0))
+    if fmt != FORMAT:
+        raise fail(p, f"format {fmt!r} is not {FORMAT!r}")
+    version = int(_get(p, m, "version", "iu", 0))
+    if version != VERSION:
+        raise fail(p, f"format version {version} not supported (only {VERSION})")
+    origin = _get(p, m, "origin", "f", 1)
+    dx0 = _get(p, m, "dx0", "f", 1)
+    ratios = _get(p, m, "ratios", "iu", 1)
+    domain = _get(p, m, "domain", "iu", 2)
+    levels = _get(p, m, "levels", "iu", 1)
+    boxes = _get(p, m, "boxes", "iu", 3)
+    offsets = _get(p, m, "offsets", "iu", 1)
+    values = _get(p, m, "values", "f", 1)
+    name = str(_get(p, m, "field", "U", 0))
+    fields = [str(f) for f in _get(p, m, "fields", "U", 1)] or [name]
+    time = float(_get(p, m, "time", "f", 0))
+    n = len(levels)
+    if origin.shape != (3,) or dx0.shape != (3,) or domain.shape != (2, 3):
+        raise fail(p, "origin and dx0 need 3 values, domain (2, 3)")
+    if boxes.shape != (n, 2, 3) or offsets.shape != (n + 1,):
+        raise fail(p, f"{n} levels entries but boxes {boxes.shape}, offsets {offsets.shape}")
+    choose_field(p, [name], field)  # the file holds one field: it must be the one asked
+    cells = np.prod(boxes[:, 1] - boxes[:, 0] + 1, axis=1) if n else np.zeros(0, np.int64)
+    if n and (np.any(boxes[:, 1] < boxes[:, 0]) or offsets[0] != 0):
+        raise fail(p, "empty box or offsets not starting at 0")
+    if np.any(np.diff(offsets) != cells) or offsets[-1] != values.size:
+        bad = np.flatnonzero(np.diff(offsets) != cells)
+        b = int(bad[0]) if bad.size else n - 1
+        raise fail(p, f"box {b}: offsets do not match the box sizes / values array")
+    if n and np.any(np.diff(levels) < 0):
+        raise fail(p, "boxes are not sorted by level")
+    keep = levels <= (np.iinfo(np.int64).max if max_level is None else int(max_level))
+    out = []
+    for b in np.flatnonzero(keep):
+        lev = int(levels[b])
+        lo, hi = boxes[b, 0], boxes[b, 1]
+        shape = tuple(int(v) for v in hi - lo + 1)
+        arr = values[offsets[b] : offsets[b + 1]].reshape(shape, order="F")
+        out.append((lev, tuple(int(v) for v in lo), tuple(int(v) for v in hi), arr))
+    return build(
+        out,
+        origin=origin,
+        dx0=dx0,
+        ratios=ratios,
+        domain=(domain[0], domain[1]),
+        source=str(p),
+        field=name,
+        fields=fields,
+        time=time,
+    )
