@@ -27,7 +27,13 @@ def box_str(lo: Sequence[int], hi: Sequence[int]) -> str:
     return f"({','.join(str(int(v)) for v in lo)})-({','.join(str(int(v)) for v in hi)})"
 
 
-def where(source: object, level: int, box: int | None = None, lo=None, hi=None) -> str:
+def where(
+    source: object,
+    level: int,
+    box: int | None = None,
+    lo: Sequence[int] | None = None,
+    hi: Sequence[int] | None = None,
+) -> str:
     """'file: level L box B (lo)-(hi)' as in the core's messages."""
     s = f"{source}: level {level}"
     if box is not None:
