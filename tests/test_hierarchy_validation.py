@@ -2,15 +2,14 @@
 HierarchyError that names the source, the level and the box; and files that break
 the rules are rejected with the file's name."""
 
+import amrstitch
 import numpy as np
 import pytest
-
-import amrstitch
 from amrstitch import Hierarchy, HierarchyError
 
 
 def cube(lo, hi, value=1.0):
-    shape = tuple(h - l + 1 for l, h in zip(lo, hi, strict=True))
+    shape = tuple(b - a + 1 for a, b in zip(lo, hi, strict=True))
     return np.full(shape, value)
 
 

@@ -4,14 +4,12 @@ import re
 import shutil
 from pathlib import Path
 
+import amrstitch
 import numpy as np
 import pytest
 import yt
-
-import amrstitch
 from amrstitch import HierarchyError
 from amrstitch.io.plotfile import read_header
-
 from test_readers_data import DATA
 
 PLOTFILES = {
@@ -97,7 +95,7 @@ def random_hierarchy_boxes(rng):
     boxes = []
 
     def add(level, lo, hi):
-        shape = tuple(h - l + 1 for l, h in zip(lo, hi, strict=True))
+        shape = tuple(b - a + 1 for a, b in zip(lo, hi, strict=True))
         boxes.append((level, lo, hi, {"rho": rng.random(shape), "p": rng.normal(size=shape)}))
 
     add(0, (0, 0, 0), (7, 7, 3))
