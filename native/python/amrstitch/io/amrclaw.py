@@ -118,6 +118,10 @@ def read_fort_t(path: Path) -> FrameInfo:
     return FrameInfo(path, time, ints["meqn"], ints["ngrids"], ints["naux"], 3, nghost, fmt)
 
 
+def _vec(v: Sequence[float]) -> str:
+    return "(" + ", ".join(f"{float(x):.10g}" for x in v) + ")"
+
+
 def _to_float(tokens: list[bytes], at: str) -> np.ndarray:
     try:
         return np.array(tokens, dtype=np.bytes_).astype(np.float64)
@@ -171,7 +175,7 @@ def _parse_q(
         if not (1 <= lev <= 64 and min(mx, my, mz) >= 1) or not np.all(np.isfinite(fl)):
             raise fail(at, f"implausible header: level {lev}, size {mx}x{my}x{mz}, {fl}")
         if min(fl[3:]) <= 0:
-            raise fail(at, f"cell size {fl[3:]} is not positive")
+            raise fail(at, f"cell size {_vec(fl[3:])} is not positive")
         p += 22
         grid = ClawGrid(num, lev, (mx, my, mz), tuple(fl[:3]), tuple(fl[3:]))
         if not binary:
@@ -259,7 +263,7 @@ def _domain(folder: Path, grids: list[ClawGrid], source: str):  # noqa: ANN202
     dx0 = np.array(g1[0].dx)
     for i, g in enumerate(g1):
         if not np.allclose(g.dx, dx0, rtol=1e-8, atol=0):
-            raise fail(where(source, 0, i), f"cell size {g.dx} differs from {tuple(dx0)}")
+            raise fail(where(source, 0, i), f"cell size {_vec(g.dx)} differs from {_vec(dx0)}")
     claw = _data_file(folder, "claw.data")
     try:
         if {"lower", "upper", "num_cells"} <= claw.keys():
@@ -270,8 +274,8 @@ def _domain(folder: Path, grids: list[ClawGrid], source: str):  # noqa: ANN202
                 if not np.allclose((upper - lower) / ncell, dx0, rtol=1e-6, atol=0):
                     raise fail(
                         folder / "claw.data",
-                        f"domain cell size {(upper - lower) / ncell} does not match the "
-                        f"level-1 grids' {tuple(dx0)}",
+                        f"domain cell size {_vec((upper - lower) / ncell)} does not match the "
+                        f"level-1 grids' {_vec(dx0)}",
                     )
                 return lower, dx0, ncell - 1
     except ValueError:
@@ -305,7 +309,7 @@ def _ratios(folder: Path, dxs: list[np.ndarray], source: str) -> list[int]:
         if r < 2 or not np.allclose(q, r, rtol=1e-6, atol=0):
             raise fail(
                 source,
-                f"level {lev + 1}: cell size ratio {tuple(q)} to level {lev} is not the "
+                f"level {lev + 1}: cell size ratio {_vec(q)} to level {lev} is not the "
                 f"integer ratio {r}" + (" of amr.data" if given else ""),
             )
         out.append(r)
@@ -342,11 +346,11 @@ def read_amrclaw(
             continue
         at = where(source, lev, b) + f" (grid_number {g.number})"
         if not np.allclose(g.dx, dxs[lev], rtol=1e-8, atol=0):
-            raise fail(at, f"cell size {g.dx} differs from the level's {tuple(dxs[lev])}")
+            raise fail(at, f"cell size {_vec(g.dx)} differs from the level's {_vec(dxs[lev])}")
         idx = (np.array(g.lower) - lower) / dxs[lev]
         lo = np.rint(idx)
         if np.any(np.abs(idx - lo) > _TOL):
-            raise fail(at, f"corner {g.lower} is not on the level's cell lattice ({idx})")
+            raise fail(at, f"corner {_vec(g.lower)} is not on the level's cell lattice {_vec(idx)}")
         lo = lo.astype(np.int64)
         hi = lo + np.array(g.n) - 1
         boxes.append((lev, tuple(int(v) for v in lo), tuple(int(v) for v in hi), g.data))

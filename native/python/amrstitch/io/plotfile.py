@@ -39,6 +39,7 @@ from ._common import (
     MAX_FIELDS,
     MAX_LEVELS,
     Lines,
+    box_str,
     build,
     choose_field,
     fail,
@@ -312,7 +313,7 @@ class _FabReader:
         if np.any(flo > lo) or np.any(fhi < hi):
             raise fail(
                 at,
-                f"FAB box ({tuple(flo)})-({tuple(fhi)}) in {path.name} does not hold the box",
+                f"FAB box {box_str(flo, fhi)} in {path.name} does not hold the box",
             )
         shape = tuple(int(v) for v in fhi - flo + 1)
         ncells = shape[0] * shape[1] * shape[2]

@@ -1,0 +1,416 @@
+"""A corpus of corrupted inputs, made here in tmp_path from good files: each must give
+a HierarchyError with a clear message naming the file, quickly, without allocating
+what the file merely claims (peak traced memory is bounded)."""
+
+import io
+import re
+import shutil
+import time
+import tracemalloc
+import zipfile
+
+import amrstitch
+import numpy as np
+import pytest
+from amrstitch import HierarchyError
+from amrstitch.io.amrclaw import ClawGrid, write_amrclaw
+
+MAX_PEAK = 32 << 20  # bytes: far below any claimed size in the corpus
+
+
+def expect_error(path, patterns, load_path=None):
+    target = load_path or path
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    try:
+        with pytest.raises(HierarchyError) as err:
+            amrstitch.load(target)
+    finally:
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    msg = str(err.value)
+    assert time.perf_counter() - t0 < 10
+    assert peak < MAX_PEAK, f"peak {peak} bytes for {msg}"
+    for p in patterns:
+        assert re.search(p, msg), f"{p!r} not in {msg!r}"
+    return msg
+
+
+# ------------------------------------------------------------------------ plotfiles
+
+
+def good_plotfile(tmp_path):
+    rng = np.random.default_rng(1)
+    boxes = [
+        (0, (0, 0, 0), (7, 7, 7), {"a": rng.random((8, 8, 8)), "b": rng.random((8, 8, 8))}),
+        (1, (4, 4, 4), (7, 11, 11), {"a": rng.random((4, 8, 8)), "b": rng.random((4, 8, 8))}),
+        (1, (8, 4, 4), (11, 11, 11), {"a": rng.random((4, 8, 8)), "b": rng.random((4, 8, 8))}),
+    ]
+    return amrstitch.write_plotfile(boxes, tmp_path / "plt", ratios=[2], boxes_per_file=1)
+
+
+def edit(path, old, new, count=1):
+    text = path.read_text()
+    assert old in text, (path, old)
+    path.write_text(text.replace(old, new, count))
+
+
+def edit_line(path, index, new):
+    lines = path.read_text().split("\n")
+    lines[index] = new
+    path.write_text("\n".join(lines))
+
+
+def edit_bytes(path, old, new):
+    data = path.read_bytes()
+    assert old in data and len(old) == len(new)
+    path.write_bytes(data.replace(old, new, 1))
+
+
+H, L0, L1 = "Header", "Level_0/Cell_H", "Level_1/Cell_H"
+D10 = "Level_1/Cell_D_00000"
+PLOTFILE_CASES = {
+    "header missing": (lambda p: (p / H).unlink(), [r"plt: folder without a plotfile Header"]),
+    "header empty": (lambda p: (p / H).write_text(""), [r"Header: ends early"]),
+    "header binary garbage": (
+        lambda p: (p / H).write_bytes(bytes(range(256)) * 8),
+        [r"Header: not a text header"],
+    ),
+    "header text garbage": (
+        lambda p: (p / H).write_text("this is not\na plotfile\n"),
+        [r"Header: line 1: not a plotfile version string"],
+    ),
+    "header truncated": (
+        lambda p: (p / H).write_text("\n".join((p / H).read_text().split("\n")[:14])),
+        [r"Header: ends early"],
+    ),
+    "huge field count": (lambda p: edit_line(p / H, 1, "1000000000"), [r"out of range"]),
+    "field count too large": (lambda p: edit_line(p / H, 1, "40"), [r"Header: (line|ends)"]),
+    "2d plotfile": (lambda p: edit_line(p / H, 4, "2"), [r"only 3D"]),
+    "finest level beyond data": (
+        lambda p: edit_line(p / H, 6, "5"),
+        [r"Header: line \d+: .*(ratios|domains)"],
+    ),
+    "huge grid count": (
+        lambda p: edit(p / H, "\n1 2 ", "\n1 40000000 "),
+        [r"Header: level 1: ends early \(40000000 grids claimed\)"],
+    ),
+    "ratio zero": (lambda p: edit_line(p / H, 9, "0"), [r"refinement ratio 0 of level 0"]),
+    "ratio garbage": (lambda p: edit_line(p / H, 9, "two"), [r"expected refinement ratios"]),
+    "dx inconsistent with ratio": (
+        lambda p: edit_line(p / H, 13, "0.3 0.3 0.3"),
+        [r"plt: level 1: cell size .* does not match ratio 2"],
+    ),
+    "coordinate system": (lambda p: edit_line(p / H, 14, "1"), [r"not Cartesian"]),
+    "data path escapes": (
+        lambda p: edit(p / H, "Level_1/Cell", "../../Level_1/Cell"),
+        [r"leaves the plotfile folder"],
+    ),
+    "missing level folder": (
+        lambda p: shutil.rmtree(p / "Level_1"),
+        [r"Level_1/Cell_H: cannot read"],
+    ),
+    "cell_h garbage": (
+        lambda p: (p / L1).write_text("garbage\n"),
+        [r"Cell_H: line 1: expected VisMF version"],
+    ),
+    "cell_h empty": (lambda p: (p / L1).write_text(""), [r"Cell_H: ends early"]),
+    "cell_h huge box count": (
+        lambda p: edit(p / L1, "(2 0", "(900000000 0"),
+        [r"Level_1/Cell_H: level 1: claims 900000000 boxes"],
+    ),
+    "cell_h fewer boxes": (lambda p: edit(p / L1, "(2 0", "(1 0"), [r"expected '\)'"]),
+    "cell_h wrong fab count": (
+        lambda p: edit(p / L1, ")\n2\n", ")\n3\n"),
+        [r"3 FabOnDisk entries for 2 boxes"],
+    ),
+    "cell_h bad box": (
+        lambda p: edit(p / L1, "((4,4,4) (7,11,11)", "((4,4,4) (x,11,11)"),
+        [r"Cell_H: line 6: expected box 0"],
+    ),
+    "cell_h nodal box": (
+        lambda p: edit(p / L1, "(7,11,11) (0,0,0)", "(7,11,11) (1,0,0)"),
+        [r"not cell-centred"],
+    ),
+    "cell_h component count": (lambda p: edit_line(p / L1, 2, "5"), [r"5 components, but"]),
+    "cell_h fab name with path": (
+        lambda p: edit(p / L1, "FabOnDisk: Cell_D_00000", "FabOnDisk: ../Cell_D_00000"),
+        [r"not a plain name"],
+    ),
+    "cell_h bad minmax": (
+        lambda p: edit(p / L0, "\n1,2\n", "\n7,2\n"),
+        [r"minima block should start with '1,2'"],
+    ),
+    "data truncated": (
+        lambda p: (p / D10).write_bytes((p / D10).read_bytes()[:1000]),
+        [r"plt: level 1 box 0 \(4,4,4\)-\(7,11,11\): Cell_D_00000 is truncated"],
+    ),
+    "data empty": (
+        lambda p: (p / D10).write_bytes(b""),
+        [r"level 1 box 0 .*offset 0 is beyond the end of Cell_D_00000 \(0 bytes\)"],
+    ),
+    "data missing": (
+        lambda p: (p / "Level_1" / "Cell_D_00001").unlink(),
+        [r"level 1 box 1 .*Cell_D_00001 does not exist"],
+    ),
+    "wrong offset": (
+        lambda p: edit(p / L1, "Cell_D_00001 0", "Cell_D_00001 7"),
+        [r"level 1 box 1 .*no FAB header at offset 7 of Cell_D_00001"],
+    ),
+    "offset beyond end": (
+        lambda p: edit(p / L1, "Cell_D_00001 0", "Cell_D_00001 1000000000000"),
+        [r"level 1 box 1 .*offset 1000000000000 is beyond the end"],
+    ),
+    "fab garbage": (
+        lambda p: edit_bytes(p / D10, b"FAB ((8", b"XYZ ((8"),
+        [r"level 1 box 0 .*no FAB header"],
+    ),
+    "fab byte order": (
+        lambda p: edit_bytes(p / D10, b"(8 7 6 5 4 3 2 1)", b"(2 1 4 3 6 5 8 7)"),
+        [r"level 1 box 0.*byte order \[2, 1, 4, 3, 6, 5, 8, 7\] is neither"],
+    ),
+    "fab real format": (
+        lambda p: edit_bytes(p / D10, b"(64 11 52 0 1 12 0 1023)", b"(64 11 51 0 1 12 0 1023)"),
+        [r"is not IEEE float64"],
+    ),
+    "fab component count": (
+        lambda p: edit_bytes(p / D10, b") 2\n", b") 3\n"),
+        [r"level 1 box 0 .*has 3 components, Cell_H says 2"],
+    ),
+    "fab box smaller than cell_h box": (
+        lambda p: edit_bytes(p / D10, b"(7,11,11) (0,0,0)) 2", b"(7,11,10) (0,0,0)) 2"),
+        [r"does not hold the box"],
+    ),
+}
+
+
+def huge_box(p):
+    """Cell_H and FAB both claim a box of 10^15 cells; the file holds 4 kB."""
+    edit(p / L0, "((0,0,0) (7,7,7)", "((0,0,0) (99999,99999,99999)")
+    data = (p / "Level_0" / "Cell_D_00000").read_bytes()
+    data = data.replace(b"(7,7,7) (0,0,0)) 2", b"(99999,99999,99999) (0,0,0)) 2", 1)
+    (p / "Level_0" / "Cell_D_00000").write_bytes(data)
+
+
+def infinite_value(p):
+    path = p / "Level_1" / "Cell_D_00001"
+    data = bytearray(path.read_bytes())
+    start = data.index(b"\n") + 1 + 8 * 17
+    data[start : start + 8] = np.array([np.inf]).tobytes()
+    path.write_bytes(bytes(data))
+
+
+PLOTFILE_CASES["huge claimed box"] = (huge_box, [r"level 0 box 0 .*is truncated"])
+PLOTFILE_CASES["infinite value"] = (infinite_value, [r"plt: level 1 box 1 .*infinite value"])
+
+
+@pytest.mark.parametrize("case", sorted(PLOTFILE_CASES))
+def test_corrupt_plotfile(tmp_path, case):
+    path = good_plotfile(tmp_path)
+    assert amrstitch.load(path).num_levels == 2  # the good file loads
+    mutate, patterns = PLOTFILE_CASES[case]
+    mutate(path)
+    expect_error(path, patterns)
+
+
+# ------------------------------------------------------------------------- AMRClaw
+
+
+def good_frame(tmp_path, fmt="ascii"):
+    rng = np.random.default_rng(2)
+    grids = [
+        ClawGrid(1, 1, (8, 8, 8), (0.0, 0.0, 0.0), (0.5, 0.5, 0.5), rng.random((5, 8, 8, 8))),
+        ClawGrid(7, 2, (4, 6, 4), (1.0, 1.0, 1.0), (0.25,) * 3, rng.random((5, 4, 6, 4))),
+        ClawGrid(3, 2, (4, 4, 4), (2.0, 1.0, 1.0), (0.25,) * 3, rng.random((5, 4, 4, 4))),
+    ]
+    write_amrclaw(grids, tmp_path, 1, time=0.5, format=fmt)
+    return tmp_path / "fort.q0001"
+
+
+T, Q, B = "fort.t0001", "fort.q0001", "fort.b0001"
+
+
+def line_edit(name, index, new):
+    return lambda d: edit_line(d / name, index, new)
+
+
+CLAW_CASES = {
+    "fort.t missing": (lambda d: (d / T).unlink(), [r"fort\.t0001: not found"]),
+    "fort.t garbage": (lambda d: (d / T).write_text("xx\n"), [r"fort\.t0001: missing entry"]),
+    "fort.t meqn garbage": (line_edit(T, 1, "five meqn"), [r"fort\.t0001: garbage value"]),
+    "fort.t ngrids more": (
+        line_edit(T, 2, "5 ngrids"),
+        [r"fort\.q0001: grid 3 \(of 5 in fort\.t\): the file ends before"],
+    ),
+    "fort.t ngrids fewer": (line_edit(T, 2, "2 ngrids"), [r"data after the last of the 2"]),
+    "fort.t ngrids huge": (line_edit(T, 2, "1000000000000 ngrids"), [r"implausible"]),
+    "fort.t meqn wrong": (
+        line_edit(T, 1, "4 meqn"),
+        [r"fort\.q0001: grid 1 .*expected label 'grid_number'"],
+    ),
+    "fort.t format unknown": (line_edit(T, 6, "netcdf format"), [r"'netcdf' not supported"]),
+    "fort.t 2d": (line_edit(T, 4, "2 ndim"), [r"only 3D"]),
+    "fort.q empty": (lambda d: (d / Q).write_text(""), [r"fort\.q0001: empty file"]),
+    "fort.q truncated": (
+        lambda d: (d / Q).write_text((d / Q).read_text()[:-3000]),
+        [r"fort\.q0001: grid 2 .*truncated"],
+    ),
+    "fort.q label garbage": (
+        lambda d: edit(d / Q, " mx\n", " mq\n"),
+        [r"grid 0 .*header line 3: expected label 'mx', found b'mq'"],
+    ),
+    "fort.q value garbage": (
+        lambda d: edit_line(d / Q, -3, "  1.0E-0x" + (d / Q).read_text().split("\n")[-3][28:]),
+        [r"grid 2 .*non-numeric value b'.*E-0x'"],
+    ),
+    "fort.q header value garbage": (
+        lambda d: edit(d / Q, "     8                 mx", "    8a                 mx"),
+        [r"grid 0 .*garbage in the grid header"],
+    ),
+    "fort.q huge grid claimed": (
+        lambda d: edit(d / Q, "     8                 mx", "100000000                 mx"),
+        [r"grid 0 .*truncated: 100000000x8x8x5 values claimed"],
+    ),
+    "fort.q zero size": (
+        lambda d: edit(d / Q, "     8                 mx", "     0                 mx"),
+        [r"implausible header"],
+    ),
+    "fort.q off lattice": (
+        lambda d: edit(d / Q, "2.0000000000000000E+00    xlow", "2.1000000000000000E+00    xlow"),
+        [r"fort\.q0001: level 1 box 1 \(grid_number 3\): corner .* not on the level's"],
+    ),
+    "fort.q missing level": (
+        lambda d: edit(
+            d / Q, "     2                 AMR_level", "     3                 AMR_level", 2
+        ),
+        [r"AMR levels \[1, 3\] are not consecutive"],
+    ),
+    "fort.q non-integer ratio": (
+        lambda d: edit(d / Q, "2.5000000000000000E-01    d", "2.0000000000000000E-01    d", 3),
+        [r"fort\.q0001: level 1: cell size ratio \(2\.5, 2\.5, 2\.5\) to level 0 is not"],
+    ),
+    "not a frame name": (lambda d: None, [r"unknown format"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CLAW_CASES))
+def test_corrupt_amrclaw(tmp_path, case):
+    qpath = good_frame(tmp_path)
+    assert amrstitch.load(qpath).num_levels == 2
+    mutate, patterns = CLAW_CASES[case]
+    mutate(tmp_path)
+    target = qpath
+    if case == "not a frame name":
+        target = tmp_path / "fort.x0001"
+        shutil.copy(qpath, target)
+    expect_error(target, patterns)
+
+
+BINARY_CASES = {
+    "fort.b truncated": (
+        lambda d: (d / B).write_bytes((d / B).read_bytes()[:-8]),
+        [r"fort\.b0001: holds \d+ bytes, but 3 grids of 5 binary64 values .* need"],
+    ),
+    "fort.b empty": (lambda d: (d / B).write_bytes(b""), [r"fort\.b0001: holds 0 bytes"]),
+    "fort.b missing": (lambda d: (d / B).unlink(), [r"fort\.b0001: not found"]),
+    "fort.b wrong precision": (line_edit(T, 6, "binary32 format"), [r"binary32 values"]),
+    "fort.b wrong ghost count": (line_edit(T, 5, "3 nghost"), [r"with 3 ghost cells need"]),
+    "fort.q with ascii data": (
+        lambda d: good_frame(d, "ascii") and edit_line(d / T, 6, "binary64 format"),
+        [r"fort\.q0001: grid 1 .*expected label 'grid_number'"],
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BINARY_CASES))
+def test_corrupt_binary_amrclaw(tmp_path, case):
+    qpath = good_frame(tmp_path, "binary64")
+    assert amrstitch.load(tmp_path / B).num_levels == 2
+    mutate, patterns = BINARY_CASES[case]
+    mutate(tmp_path)
+    expect_error(qpath, patterns)
+
+
+# ----------------------------------------------------------------------------- npz
+
+
+def good_npz(tmp_path):
+    h = amrstitch.load(good_plotfile(tmp_path))
+    return amrstitch.save_npz(h, tmp_path / "h.npz")
+
+
+def rewrite_npz(path, **changes):
+    with np.load(path) as z:
+        arrays = {k: z[k] for k in z.files}
+    for k, v in changes.items():
+        if v is None:
+            arrays.pop(k)
+        else:
+            arrays[k] = v(arrays[k]) if callable(v) else v
+    with open(path, "wb") as f:
+        np.savez(f, **arrays)
+
+
+def huge_member(path):
+    """A 'values' member whose .npy header claims 10^11 doubles; 80 bytes follow."""
+    head = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        head, {"descr": "<f8", "fortran_order": False, "shape": (10**11,)}
+    )
+    with np.load(path) as z:
+        keep = {k: z[k] for k in z.files if k != "values"}
+    with zipfile.ZipFile(path, "w") as zf:
+        for k, v in keep.items():
+            buf = io.BytesIO()
+            np.lib.format.write_array(buf, v)
+            zf.writestr(k + ".npy", buf.getvalue())
+        zf.writestr("values.npy", b"\x93NUMPY\x01\x00" + head.getvalue()[8:] + b"\0" * 80)
+
+
+NPZ_CASES = {
+    "empty": (lambda p: p.write_bytes(b""), [r"h\.npz: empty file"]),
+    "garbage": (lambda p: p.write_bytes(b"hello world" * 10), [r"not a valid \.npz archive"]),
+    "truncated": (
+        lambda p: p.write_bytes(p.read_bytes()[: len(p.read_bytes()) // 2]),
+        [r"h\.npz: (not a valid|corrupt|array)"],
+    ),
+    "missing values": (lambda p: rewrite_npz(p, values=None), [r"missing array 'values'"]),
+    "wrong offsets": (
+        lambda p: rewrite_npz(p, offsets=lambda o: o + np.arange(len(o))),
+        [r"box \d+: offsets do not match"],
+    ),
+    "wrong format tag": (
+        lambda p: rewrite_npz(p, format=np.array("something-else")),
+        [r"format 'something-else' is not 'amrstitch-hierarchy'"],
+    ),
+    "future version": (
+        lambda p: rewrite_npz(p, version=np.array(2)),
+        [r"format version 2 not supported"],
+    ),
+    "float boxes": (
+        lambda p: rewrite_npz(p, boxes=lambda b: b.astype(float)),
+        [r"array 'boxes' has dtype float64"],
+    ),
+    "object array": (
+        lambda p: np.savez(p, format=np.array([{"a": 1}], dtype=object)),
+        [r"holds Python objects"],
+    ),
+    "huge claimed shape": (huge_member, [r"array 'values' claims 800000000000 bytes"]),
+    "boxes not matching levels": (
+        lambda p: rewrite_npz(p, levels=lambda v: v[:-1]),
+        [r"levels entries but boxes"],
+    ),
+    "unsorted levels": (
+        lambda p: rewrite_npz(p, levels=lambda v: v[::-1].copy()),
+        [r"not sorted by level"],
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NPZ_CASES))
+def test_corrupt_npz(tmp_path, case):
+    path = good_npz(tmp_path)
+    assert amrstitch.load(path).num_levels == 2
+    mutate, patterns = NPZ_CASES[case]
+    mutate(path)
+    expect_error(path, patterns)
