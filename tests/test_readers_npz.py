@@ -83,3 +83,18 @@ def test_detect_format(tmp_path):
         amrstitch.load(tmp_path)
     with pytest.raises(HierarchyError, match="max_level -1 is negative"):
         amrstitch.load(npz, max_level=-1)
+
+
+def test_describe_reads_headers_only(tmp_path):
+    from amrstitch.io import describe
+
+    d = describe(AMREX / "plt2_F")
+    assert d["format"] == "plotfile" and d["fields"] == ["x_velocity", "density", "temp"]
+    assert d["boxes_per_level"] == [1, 8, 64] and d["ratios"] == [2, 2]
+    c = describe(CLAW / "fort.t0003")
+    assert c["format"] == "amrclaw" and c["time"] == 1.5
+    assert c["boxes_per_level"] == [1, 8, 117] and c["fields"][0] == "density"
+    h = amrstitch.load(CLAW / "fort.q0000", field="energy")
+    n = describe(amrstitch.save_npz(h, tmp_path / "e.npz"))
+    assert n["format"] == "npz" and n["boxes_per_level"] == [1, 3, 6]
+    assert n["fields"] == c["fields"]

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from .._core import Hierarchy
 from ._common import fail
-from .amrclaw import read_amrclaw, write_amrclaw
+from .amrclaw import field_names, read_amrclaw, read_amrclaw_grids, write_amrclaw
 from .npz import read_npz, save_npz
 from .plotfile import read_header, read_plotfile, write_plotfile
 
@@ -48,6 +48,51 @@ def detect_format(path: str | os.PathLike) -> str:
     raise fail(p, "unknown format (expected a plotfile, fort.t/q/bNNNN or .npz)")
 
 
+def describe(path: str | os.PathLike) -> dict:
+    """What a file holds, from its headers only (no field data is converted).
+
+    Returns {"format", "source", "fields", "time", "num_levels", "boxes_per_level",
+    "ratios"}; useful to offer a field choice before loading.
+    """
+    kind = detect_format(path)
+    if kind == "plotfile":
+        h = read_header(path)
+        boxes = [len(lev.boxes) for lev in h.levels]
+        return dict(
+            format=kind,
+            source=str(h.path),
+            fields=list(h.fields),
+            time=h.time,
+            num_levels=len(boxes),
+            boxes_per_level=boxes,
+            ratios=list(h.ratios),
+        )
+    if kind == "amrclaw":
+        info, grids = read_amrclaw_grids(path, comp=0, max_level=-1)
+        nlev = max(g.level for g in grids)
+        boxes = [sum(1 for g in grids if g.level == lev + 1) for lev in range(nlev)]
+        dx = [next(g.dx[0] for g in grids if g.level == lev + 1) for lev in range(nlev)]
+        return dict(
+            format=kind,
+            source=str(path),
+            fields=field_names(info.meqn),
+            time=info.time,
+            num_levels=nlev,
+            boxes_per_level=boxes,
+            ratios=[int(round(dx[i] / dx[i + 1])) for i in range(nlev - 1)],
+        )
+    h = read_npz(path)
+    return dict(
+        format=kind,
+        source=str(path),
+        fields=list(h.fields),
+        time=h.time,
+        num_levels=h.num_levels,
+        boxes_per_level=[h.num_boxes(lev) for lev in range(h.num_levels)],
+        ratios=list(h.ratios),
+    )
+
+
 def load(
     path: str | os.PathLike, field: str | int | None = None, max_level: int | None = None
 ) -> Hierarchy:
@@ -69,6 +114,7 @@ def load(
 
 
 __all__ = [
+    "describe",
     "detect_format",
     "load",
     "read_amrclaw",
