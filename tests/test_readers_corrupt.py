@@ -246,7 +246,7 @@ CLAW_CASES = {
     "fort.t ngrids huge": (line_edit(T, 2, "1000000000000 ngrids"), [r"implausible"]),
     "fort.t meqn wrong": (
         line_edit(T, 1, "4 meqn"),
-        [r"fort\.q0001: grid 1 .*expected label 'grid_number'"],
+        [r"fort\.q0001: grid 0 .*holds 2560 values, the header claims 8x8x8 cells x 4 comp"],
     ),
     "fort.t format unknown": (line_edit(T, 6, "netcdf format"), [r"'netcdf' not supported"]),
     "fort.t 2d": (line_edit(T, 4, "2 ndim"), [r"only 3D"]),
@@ -269,7 +269,7 @@ CLAW_CASES = {
     ),
     "fort.q huge grid claimed": (
         lambda d: edit(d / Q, "     8                 mx", "100000000                 mx"),
-        [r"grid 0 .*truncated: 100000000x8x8x5 values claimed"],
+        [r"grid 0 .*holds 2560 values, the header claims 100000000x8x8 cells x 5 components"],
     ),
     "fort.q zero size": (
         lambda d: edit(d / Q, "     8                 mx", "     0                 mx"),
@@ -317,7 +317,7 @@ BINARY_CASES = {
     "fort.b wrong ghost count": (line_edit(T, 5, "3 nghost"), [r"with 3 ghost cells need"]),
     "fort.q with ascii data": (
         lambda d: good_frame(d, "ascii") and edit_line(d / T, 6, "binary64 format"),
-        [r"fort\.q0001: grid 1 .*expected label 'grid_number'"],
+        [r"fort\.q0001: grid 0 .*values after the header, but fort\.t says the frame is binary"],
     ),
 }
 

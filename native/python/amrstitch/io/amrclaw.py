@@ -29,6 +29,7 @@ are memory-mapped and only the chosen component of grids up to max_level is copi
 
 from __future__ import annotations
 
+import mmap
 import os
 import re
 from collections.abc import Sequence
@@ -44,6 +45,10 @@ EULER_NAMES = ["density", "x_momentum", "y_momentum", "z_momentum", "energy"]
 _LABELS = [b"grid_number", b"AMR_level", b"mx", b"my", b"mz"] + [
     s.encode() for s in ("xlow", "ylow", "zlow", "dx", "dy", "dz")
 ]
+_HEADER = re.compile(
+    rb"\s*"
+    + rb"".join(rb"[ \t]*(\S+)[ \t]+" + re.escape(lab) + rb"[ \t]*(?:\r?\n|\Z)" for lab in _LABELS)
+)
 _FRAME = re.compile(r"fort\.[tqb](\d+)")
 _FORTRAN_EXP = re.compile(rb"(\d)([+-]\d{3})\b")  # Fortran drops the E: 0.1234-100
 _TOL = 1e-3  # how far (in cells) a grid corner may sit off the lattice
@@ -143,30 +148,55 @@ def _is_number(t: bytes) -> bool:
     return True
 
 
+def _header_error(at: str, chunk: bytes) -> HierarchyError:
+    """Say what is wrong with a grid header that did not parse."""
+    tok = chunk.split()[:22]
+    if not tok:
+        return fail(at, "the file ends before this grid's header")
+    labels = tok[1::2]
+    for i, want in enumerate(_LABELS):
+        if i >= len(labels) or labels[i] != want:
+            found = labels[i][:30] if i < len(labels) else b"<end of file>"
+            return fail(
+                at,
+                f"header line {i + 1}: expected label {want.decode()!r}, found {found!r} "
+                "(wrong count or garbage?)",
+            )
+    return fail(at, f"malformed grid header {b' '.join(tok)[:120]!r}")
+
+
 def _parse_q(
     qpath: Path, info: FrameInfo, comp: int | None, max_level: int | None, binary: bool
 ) -> list[ClawGrid]:
-    """Grid headers (and, for ASCII, data: comp=None means all components)."""
+    """Grid headers (and, for ASCII, data: comp=None means all components).
+
+    Works grid by grid on a memory map: a grid's values are the tokens between the end
+    of its header and the line of the next "grid_number", so a wrong count in any
+    header is caught exactly and memory stays at one grid's tokens.
+    """
     size = file_size(qpath)
     if size == 0:
         raise fail(qpath, "empty file")
-    with open(qpath, "rb") as f:
-        tok = f.read().split()
+    with open(qpath, "rb") as f, mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as data:
+        return _parse_q_data(data, qpath, info, comp, max_level, binary)
+
+
+def _parse_q_data(
+    data: mmap.mmap,
+    qpath: Path,
+    info: FrameInfo,
+    comp: int | None,
+    max_level: int | None,
+    binary: bool,
+) -> list[ClawGrid]:
     grids: list[ClawGrid] = []
-    p, meqn = 0, info.meqn
+    pos, meqn, size = 0, info.meqn, len(data)
     for g in range(info.ngrids):
         at = f"{qpath}: grid {g} (of {info.ngrids} in fort.t)"
-        if p + 22 > len(tok):
-            raise fail(at, "the file ends before this grid's header")
-        labels = tok[p + 1 : p + 22 : 2]
-        if labels != _LABELS:
-            bad = next(i for i in range(11) if labels[i] != _LABELS[i])
-            raise fail(
-                at,
-                f"header line {bad + 1}: expected label {_LABELS[bad].decode()!r}, "
-                f"found {labels[bad][:30]!r} (wrong count or garbage?)",
-            )
-        v = tok[p : p + 22 : 2]
+        m = _HEADER.match(data, pos)
+        if m is None:
+            raise _header_error(at, data[pos : pos + 4096])
+        v = m.groups()
         try:
             num, lev, mx, my, mz = (int(x) for x in v[:5])
             fl = [float(x.replace(b"D", b"E")) for x in v[5:]]
@@ -176,22 +206,33 @@ def _parse_q(
             raise fail(at, f"implausible header: level {lev}, size {mx}x{my}x{mz}, {fl}")
         if min(fl[3:]) <= 0:
             raise fail(at, f"cell size {_vec(fl[3:])} is not positive")
-        p += 22
         grid = ClawGrid(num, lev, (mx, my, mz), tuple(fl[:3]), tuple(fl[3:]))
-        if not binary:
-            n = mx * my * mz * meqn
-            if p + n > len(tok):
-                raise fail(at, f"truncated: {mx}x{my}x{mz}x{meqn} values claimed")
-            if max_level is None or lev - 1 <= max_level:
-                if comp is None:
-                    vals = _to_float(tok[p : p + n], at)
-                    grid.data = vals.reshape((meqn, mx, my, mz), order="F")
-                else:
-                    vals = _to_float(tok[p + comp : p + n : meqn], at)
-                    grid.data = vals.reshape((mx, my, mz), order="F")
-            p += n
+        start = m.end()
+        nxt = data.find(b"grid_number", start)
+        stop = size if nxt < 0 else data.rfind(b"\n", start, nxt) + 1
+        if stop <= start:  # "grid_number" on the header's own last line: garbage
+            stop = start
+        pos = stop
+        n = mx * my * mz * meqn
+        if binary:
+            if data[start:stop].strip():
+                raise fail(at, "values after the header, but fort.t says the frame is binary")
+        elif max_level is None or lev - 1 <= max_level:
+            tok = data[start:stop].split()
+            if len(tok) != n:
+                raise fail(
+                    at,
+                    f"holds {len(tok)} values, the header claims {mx}x{my}x{mz} cells x "
+                    f"{meqn} components = {n} (truncated or wrong count?)",
+                )
+            if comp is None:
+                vals = _to_float(tok, at)
+                grid.data = vals.reshape((meqn, mx, my, mz), order="F")
+            else:
+                vals = _to_float(tok[comp::meqn], at)
+                grid.data = vals.reshape((mx, my, mz), order="F")
         grids.append(grid)
-    if p != len(tok):
+    if data[pos:].strip():
         raise fail(qpath, f"data after the last of the {info.ngrids} grids fort.t announces")
     return grids
 
