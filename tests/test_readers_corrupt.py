@@ -101,6 +101,14 @@ PLOTFILE_CASES = {
         lambda p: edit_line(p / H, 13, "0.3 0.3 0.3"),
         [r"plt: level 1: cell size .* does not match ratio 2"],
     ),
+    "dx0 inconsistent with prob_hi": (
+        lambda p: edit_line(p / H, 12, "0.9 0.9 0.9"),
+        [r"plt: level-0 cell size \[0\.9, 0\.9, 0\.9\] does not match prob_lo"],
+    ),
+    "level domain not refined": (
+        lambda p: edit(p / H, "((0,0,0) (15,15,15) (0,0,0))", "((0,0,0) (15,15,17) (0,0,0))"),
+        [r"plt: level 1: domain \(0,0,0\)-\(15,15,17\) is not the level-0 domain refined"],
+    ),
     "coordinate system": (lambda p: edit_line(p / H, 14, "1"), [r"not Cartesian"]),
     "data path escapes": (
         lambda p: edit(p / H, "Level_1/Cell", "../../Level_1/Cell"),

@@ -333,6 +333,31 @@ class _FabReader:
         return np.asarray(block[s], dtype=np.float64)
 
 
+def _check_geometry(header: PlotfileHeader, source: str) -> None:
+    """prob_lo/hi, the level domains and dx must tell the same story."""
+    lo, hi = np.array(header.domains[0][0]), np.array(header.domains[0][1])
+    if np.any(hi < lo):
+        raise fail(source, f"level-0 domain {box_str(lo, hi)} is empty")
+    extent = np.array(header.prob_hi) - np.array(header.prob_lo)
+    if not np.allclose(extent / (hi - lo + 1), header.dx[0], rtol=1e-6, atol=0):
+        raise fail(
+            source,
+            f"level-0 cell size {header.dx[0]} does not match prob_lo {header.prob_lo}, "
+            f"prob_hi {header.prob_hi} and the domain {box_str(lo, hi)}",
+        )
+    r = 1
+    for lev in range(1, len(header.levels)):
+        r *= header.ratios[lev - 1]
+        want_lo, want_hi = lo * r, (hi + 1) * r - 1
+        got_lo, got_hi = header.domains[lev]
+        if list(want_lo) != list(got_lo) or list(want_hi) != list(got_hi):
+            raise fail(
+                source,
+                f"level {lev}: domain {box_str(got_lo, got_hi)} is not the level-0 domain "
+                f"refined by {r} ({box_str(want_lo, want_hi)})",
+            )
+
+
 def read_plotfile(
     path: str | os.PathLike, field: str | int | None = None, max_level: int | None = None
 ) -> Hierarchy:
@@ -341,6 +366,7 @@ def read_plotfile(
     source = str(header.path)
     comp = choose_field(source, header.fields, field)
     dx0 = header.dx[0]
+    _check_geometry(header, source)
     for lev in range(1, len(header.levels)):
         want = np.array(header.dx[lev - 1]) / header.ratios[lev - 1]
         if not np.allclose(header.dx[lev], want, rtol=1e-6, atol=0):
