@@ -232,3 +232,18 @@ def test_written_big_endian_float32_opens_in_yt(tmp_path):
     boxes = random_hierarchy_boxes(np.random.default_rng(5))
     path = amrstitch.write_plotfile(boxes, tmp_path / "plt_be", ratios=[2, 4], dtype=">f4")
     compare_with_yt(path, amrstitch.load(path, field="p"), "p")
+
+
+def test_ratio_line_longer_than_needed(tmp_path):
+    boxes = random_hierarchy_boxes(np.random.default_rng(8))
+    path = amrstitch.write_plotfile(boxes, tmp_path / "plt", ratios=[2, 4])
+    lines = (path / "Header").read_text().split("\n")
+    assert lines[9] == "2 4"
+    lines[9] = "2 4 2 8 16"
+    (path / "Header").write_text("\n".join(lines))
+    h = amrstitch.load(path, field="p")
+    assert h.ratios == [2, 4]
+    lines[9] = "2"
+    (path / "Header").write_text("\n".join(lines))
+    with pytest.raises(HierarchyError, match=r"Header: line 10: 1 refinement ratios for 3 levels"):
+        amrstitch.load(path)
