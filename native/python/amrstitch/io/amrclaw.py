@@ -29,6 +29,7 @@ are memory-mapped and only the chosen component of grids up to max_level is copi
 
 from __future__ import annotations
 
+import math
 import mmap
 import os
 import re
@@ -243,7 +244,7 @@ def _read_binary(
     dtype = np.dtype("<f4" if info.format == "binary32" else "<f8")
     g = info.nghost
     shapes = [(info.meqn, *(n + 2 * g for n in gr.n)) for gr in grids]
-    counts = [int(np.prod(s)) for s in shapes]
+    counts = [math.prod(s) for s in shapes]  # Python ints: no overflow on absurd sizes
     need = sum(counts) * dtype.itemsize
     size = file_size(bpath)
     if size != need:

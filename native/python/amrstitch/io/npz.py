@@ -157,9 +157,10 @@ def read_npz(
     if boxes.shape != (n, 2, 3) or offsets.shape != (n + 1,):
         raise fail(p, f"{n} levels entries but boxes {boxes.shape}, offsets {offsets.shape}")
     choose_field(p, [name], field)  # the file holds one field: it must be the one asked
-    cells = np.prod(boxes[:, 1] - boxes[:, 0] + 1, axis=1) if n else np.zeros(0, np.int64)
-    if n and (np.any(boxes[:, 1] < boxes[:, 0]) or offsets[0] != 0):
-        raise fail(p, "empty box or offsets not starting at 0")
+    ext = boxes[:, 1] - boxes[:, 0] + 1
+    if n and (np.any(ext < 1) or np.any(ext > 1 << 21) or offsets[0] != 0):
+        raise fail(p, "empty or implausibly large box, or offsets not starting at 0")
+    cells = np.prod(ext, axis=1) if n else np.zeros(0, np.int64)
     if np.any(np.diff(offsets) != cells) or offsets[-1] != values.size:
         bad = np.flatnonzero(np.diff(offsets) != cells)
         b = int(bad[0]) if bad.size else n - 1
