@@ -8,9 +8,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import numpy as np
-
 import amrstitch
+import numpy as np
 
 Field = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 

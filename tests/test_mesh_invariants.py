@@ -1,10 +1,9 @@
 """The four invariants of DESIGN.md section 4 on generated hierarchies."""
 
+import amrstitch
 import numpy as np
 import pytest
 from amr_cases import CASES, case, dual_domain, linear_field, smooth_field
-
-import amrstitch
 
 
 def random_points(h, n, seed=0):

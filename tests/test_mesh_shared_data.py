@@ -1,11 +1,10 @@
 """The mesh invariants on real simulation output (AMRClaw and AMReX plotfiles)."""
 
+import amrstitch
 import numpy as np
 import pytest
 from amr_cases import dual_domain, linear_field
 from test_readers_data import AMREX, CLAW
-
-import amrstitch
 
 DATASETS = {
     "amrclaw_frame0": CLAW / "fort.q0000",
