@@ -44,6 +44,8 @@ setup() {
 }
 
 build_wheels() {
+    # Dev builds drop _core*.so into the package folder; never ship those in a wheel.
+    rm -f native/python/amrstitch/_core*.so
     mkdir -p dist/wheels
     local py
     for py in .venv/bin/python .venv311/bin/python; do
