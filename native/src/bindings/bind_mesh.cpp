@@ -26,10 +26,21 @@ void parallel_points(size_t n, Fn fn) {
     for (auto& th : pool) th.join();
 }
 
-py::array_t<double, py::array::c_style | py::array::forcecast> points_array(
-    const py::array_t<double, py::array::c_style | py::array::forcecast>& pts) {
+using PointArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+// fn(point) for every row of an (N, 3) array, in parallel, without the GIL.
+template <typename T, typename Fn>
+py::array_t<T> map_points(const PointArray& pts, Fn fn) {
     if (pts.ndim() != 2 || pts.shape(1) != 3) throw py::value_error("points must be (N, 3)");
-    return pts;
+    const size_t n = static_cast<size_t>(pts.shape(0));
+    py::array_t<T> out(static_cast<py::ssize_t>(n));
+    const double* in = pts.data();
+    T* o = out.mutable_data();
+    {
+        py::gil_scoped_release release;
+        parallel_points(n, [&](size_t i) { o[i] = fn({in[3 * i], in[3 * i + 1], in[3 * i + 2]}); });
+    }
+    return out;
 }
 
 }  // namespace
@@ -50,38 +61,15 @@ eight vertex references. The interpolant is continuous across every level bounda
         .def_property_readonly("max_level", &Mesh::max_level)
         .def(
             "sample",
-            [](const Mesh& mesh,
-               const py::array_t<double, py::array::c_style | py::array::forcecast>& pts) {
-                auto p = points_array(pts);
-                const size_t n = static_cast<size_t>(p.shape(0));
-                py::array_t<double> out(static_cast<py::ssize_t>(n));
-                const double* in = p.data();
-                double* o = out.mutable_data();
-                {
-                    py::gil_scoped_release release;
-                    parallel_points(n, [&](size_t i) {
-                        o[i] = mesh.sample({in[3 * i], in[3 * i + 1], in[3 * i + 2]});
-                    });
-                }
-                return out;
+            [](const Mesh& mesh, const PointArray& pts) {
+                return map_points<double>(pts, [&](const Vec3& p) { return mesh.sample(p); });
             },
             py::arg("points"), "Interpolated values at (N, 3) world points; NaN outside.")
         .def(
             "containing_cells",
-            [](const Mesh& mesh,
-               const py::array_t<double, py::array::c_style | py::array::forcecast>& pts) {
-                auto p = points_array(pts);
-                const size_t n = static_cast<size_t>(p.shape(0));
-                py::array_t<int32_t> out(static_cast<py::ssize_t>(n));
-                const double* in = p.data();
-                int32_t* o = out.mutable_data();
-                {
-                    py::gil_scoped_release release;
-                    parallel_points(n, [&](size_t i) {
-                        o[i] = mesh.containing_cells({in[3 * i], in[3 * i + 1], in[3 * i + 2]});
-                    });
-                }
-                return out;
+            [](const Mesh& mesh, const PointArray& pts) {
+                return map_points<int32_t>(pts,
+                                           [&](const Vec3& p) { return mesh.containing_cells(p); });
             },
             py::arg("points"), "How many cells of the mesh hold each point (tiling check).")
         .def("cell_counts",
