@@ -1,17 +1,12 @@
 """amrstitch: crack-free volume rendering of adaptive mesh refinement data."""
 
-from ._core import Camera, Hierarchy, HierarchyError, Mesh, RenderControl, TransferFunction
-from .render import RenderPass, render, render_image
+from ._core import Hierarchy, HierarchyError, Mesh
+from ._core import Camera, RenderControl, TransferFunction  # render
+from .io import load, save_npz, write_plotfile  # readers
+from .render import RenderPass, render, render_image  # render
 
-__all__ = [
-    "Camera",
-    "Hierarchy",
-    "HierarchyError",
-    "Mesh",
-    "RenderControl",
-    "RenderPass",
-    "TransferFunction",
-    "render",
-    "render_image",
-]
+__all__ = ["Hierarchy", "HierarchyError", "Mesh"]
+__all__ += ["load", "save_npz", "write_plotfile"]  # readers
+__all__ += ["Camera", "RenderControl", "RenderPass", "TransferFunction"]  # render
+__all__ += ["render", "render_image"]  # render
 __version__ = "0.1.0"
