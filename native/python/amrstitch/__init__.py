@@ -1,7 +1,13 @@
 """amrstitch: crack-free volume rendering of adaptive mesh refinement data."""
 
-from ._core import Hierarchy, HierarchyError, Mesh
-from ._core import Camera, RenderControl, TransferFunction  # render
+from ._core import (  # render
+    Camera,
+    Hierarchy,
+    HierarchyError,
+    Mesh,
+    RenderControl,
+    TransferFunction,
+)
 from .io import load, save_npz, write_plotfile  # readers
 from .render import RenderPass, render, render_image  # render
 
