@@ -31,9 +31,8 @@ import statistics
 import time
 from pathlib import Path
 
-import numpy as np
-
 import amrstitch
+import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = [ROOT.parent / "shared" / "data", Path("/work/shared/data")]

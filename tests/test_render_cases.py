@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 import amrstitch
+import numpy as np
 
 
 def two_level(rng=None, value=None, ratio=2, origin=(0.0, 0.0, 0.0), dx0=1.0):

@@ -1,11 +1,10 @@
 """Stability at the extremes: opacity 0 and 1, huge and tiny cells, huge value ranges,
 NaN data, camera inside the volume, grazing rays, analytic slabs."""
 
+import amrstitch
 import numpy as np
 import pytest
 from test_render_cases import constant_tf, dual_box, ramp_tf, two_level
-
-import amrstitch
 
 
 def view(h, size=24, inside=False):
@@ -149,3 +148,26 @@ def test_grazing_rays_along_faces():
         inside = ((x >= lo[0]) & (x < hi[0]))[None, :] & ((y >= lo[1]) & (y < hi[1]))[:, None]
         expect = np.where(inside, 1 - (1 - a) ** (hi[2] - lo[2]), 0.0)
         np.testing.assert_allclose(out.image[..., 3], expect, atol=2e-6)
+
+
+def test_near_and_far_planes_clip_inside_the_volume():
+    # A from_matrices camera whose near and far planes cut through the volume: the
+    # uniform field's alpha follows the clipped chord, and segments still chain.
+    from test_render_cases import chord_lengths
+
+    h = two_level(value=1.0)
+    mesh = amrstitch.Mesh(h)
+    lo, hi = dual_box(h)
+    base = amrstitch.Camera.look_at((4, 4, 12), (4, 4, 4), (0, 1, 0), 40, 20, 20)
+    n, f = 9.5, 14.0  # camera at z = 12: near plane at z = 2.5, far beyond the volume
+    proj = base.projection.copy()
+    proj[2, 2], proj[2, 3] = -(f + n) / (f - n), -2 * f * n / (f - n)
+    cam = amrstitch.Camera.from_matrices(base.world_to_camera, proj, 20, 20)
+    assert cam.near == pytest.approx(n) and cam.far == pytest.approx(f)
+    a = 0.3
+    out = amrstitch.render_image(mesh, cam, constant_tf(a))
+    assert out.stats["unchained_pixels"] == 0
+    expect = 1 - (1 - a) ** chord_lengths(cam, lo, hi)
+    np.testing.assert_allclose(out.image[..., 3], expect, atol=2e-6)
+    full = amrstitch.render_image(mesh, base, constant_tf(a)).image
+    assert out.image[..., 3].sum() < full[..., 3].sum()

@@ -2,10 +2,9 @@
 parameter mapping inside stitch cells."""
 
 import amr_cases
+import amrstitch
 import numpy as np
 from test_render_cases import dual_box, ramp_tf
-
-import amrstitch
 
 
 def setup():

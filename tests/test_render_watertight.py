@@ -3,6 +3,7 @@ transparency exp(-tau L) with L the chord through the level-0 dual box, so any c
 overlap anywhere along a ray would show."""
 
 import amr_cases
+import amrstitch
 import numpy as np
 import pytest
 from test_render_cases import (
@@ -14,8 +15,6 @@ from test_render_cases import (
     three_level,
     two_level,
 )
-
-import amrstitch
 
 A = 0.3  # slab opacity per world unit
 
