@@ -227,6 +227,34 @@ def accuracy(size: int, threads: int) -> list[dict]:
     return rows
 
 
+def memory_hd(threads: int) -> None:
+    """Peak segment memory of a progressive 1920x1080 render of AMRClaw frame 3."""
+    import resource
+
+    h = amrstitch.load(data_file(FILES[0]))
+    mesh = amrstitch.Mesh(h)
+    lo, hi = (np.array(v) for v in h.domain(0))
+    dx, o = np.array(h.dx(0)), np.array(h.origin)
+    lo, hi = o + (lo + 0.5) * dx, o + (hi + 0.5) * dx
+    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    v0, v1 = h.value_range
+    tf = amrstitch.TransferFunction(TABLE, v0, v1, unit=ext / 10)
+    eye = c + np.array([1.3, -1.7, 1.1]) * ext
+    camera = amrstitch.Camera.look_at(eye, c, (0, 0, 1), 35, 1920, 1080)
+    rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    print("\n1920x1080, AMRClaw frame 3, top-down")
+    print("levels | seconds | segments | peak segment MB | bins MB | unchained")
+    for p in amrstitch.render(mesh, camera, tf, threads=threads):
+        s = p.stats
+        print(
+            f"{p.levels} | {s['seconds']:.2f} | {s['segments']} | "
+            f"{s['peak_segment_bytes'] / 1e6:.2f} | {s['bin_bytes'] / 1e6:.2f} | "
+            f"{s['unchained_pixels']}"
+        )
+    rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    print(f"max RSS growth {(rss1 - rss0) / 1024:.0f} MB (the float32 images are 33 MB each)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--size", type=int, default=512)
@@ -234,6 +262,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--accuracy-size", type=int, default=64)
     ap.add_argument("--skip-yt", action="store_true")
+    ap.add_argument("--hd", action="store_true", help="also the 1920x1080 memory run")
     args = ap.parse_args()
     if not args.skip_yt:
         print(f"speed at {args.size}x{args.size}, threads={args.threads or 'all'}")
@@ -257,6 +286,8 @@ def main() -> None:
             f"{r['mapping']} | {r['spc']} | {r['seconds']:.3f} | {r['rmse_truth']:.2e} | "
             f"{r['max_truth']:.2e} | {r['rmse_ref']:.2e} | {r['max_ref']:.2e}"
         )
+    if args.hd:
+        memory_hd(args.threads)
 
 
 if __name__ == "__main__":
