@@ -18,10 +18,10 @@ midpoint rule to convergence) with the same emission-absorption model, and the i
 error (RMSE and max over premultiplied RGBA) is printed per samples_per_cell and mapping
 against both the truth and amrstitch's converged reference.
 
-Open: yt's images are timed but not scored. Its model differs (back-to-front, first-order
-alpha per sample, dt in units of the camera depth width[2], colour tables weighted by the
-alpha table, 10 samples per cell); an equivalent yt transfer function was not set up in
-time.
+For the accuracy case yt gets our transfer function expressed in its own model
+(back-to-front first-order steps, dt in units of the camera depth, colour tables weighted
+by the alpha table: alpha_yt = tau * depth, rgb_yt = C; 256 bins) and the same view, and
+is scored against the same truth. yt samples 10 points per cell.
 """
 
 from __future__ import annotations
@@ -184,16 +184,70 @@ def truth_image(camera, tf, f, lo, hi, steps: int = 4000) -> np.ndarray:
     return img
 
 
-def accuracy(size: int, threads: int) -> list[dict]:
+def yt_matched(h, tf, size: int, depth: float):
+    """yt scene over h whose transfer function is ours in yt's model: back-to-front
+    first-order steps, dt in units of the camera depth width[2], colour tables weighted
+    by the alpha table. So alpha_yt = tau * depth and rgb_yt = C (emission C * tau)."""
+    import yt
+
+    yt.set_log_level(40)
+    v0, v1 = h.value_range
+    ds = yt_dataset(h)
+    sc = yt.create_scene(ds, ("stream", "value"))
+    src = sc[0]
+    src.set_log(False)  # before the transfer function: set_log rebuilds the default one
+    xs = np.linspace(v0, v1, 256)
+    rgba = tf(xs)
+    tau = -np.log1p(-np.minimum(rgba[:, 3], 1 - 1e-15)) / tf.unit
+    ytf = yt.ColorTransferFunction((v0, v1), nbins=256, grey_opacity=True)
+    for ch, vals in enumerate([rgba[:, 0], rgba[:, 1], rgba[:, 2], tau * depth]):
+        ytf.funcs[ch].y[:] = vals
+    src.set_transfer_function(ytf)
+    cam = sc.camera
+    cam.resolution = (size, size)
+    return ds, sc, src, cam  # keep ds alive: yt holds only weak references to it
+
+
+def best_orientation(im: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """yt's image axes differ from ours; pick the flip/transpose that matches."""
+    best = None
+    for t in range(8):
+        x = im[::-1] if t & 1 else im
+        x = x[:, ::-1] if t & 2 else x
+        x = x.transpose(1, 0, 2) if t & 4 else x
+        e = float(np.sqrt(np.mean((x - target) ** 2)))
+        if best is None or e < best[0]:
+            best = (e, x)
+    return best[1]
+
+
+def accuracy(size: int, threads: int, unit: float = 0.1) -> list[dict]:
     h, f = analytic_case()
     mesh = amrstitch.Mesh(h)
     lo, hi = np.full(3, 0.5 / 24), np.full(3, 23.5 / 24)
-    eye, centre = (2.0, -1.4, 1.7), (0.5, 0.5, 0.5)
-    camera = amrstitch.Camera.orthographic(eye, centre, (0, 0, 1), 1.2, size, size)
     v0, v1 = h.value_range
-    tf = amrstitch.TransferFunction(TABLE, v0, v1, unit=0.1)
+    tf = amrstitch.TransferFunction(TABLE, v0, v1, unit=unit)
+    depth = 3.0
+    ds, sc, src, cam = yt_matched(h, tf, size, depth)
+    cam.width = cam.width.uq * np.array([1.2, 1.2, depth])  # deep enough for the volume
+    pos = np.asarray(cam.position.to("code_length"))
+    focus = np.asarray(cam.focus.to("code_length"))
+    up = np.asarray(cam.north_vector)
+    camera = amrstitch.Camera.orthographic(pos, focus, up, 1.2, size, size)
     truth = truth_image(camera, tf, f, lo, hi)
     ref = amrstitch.render_image(mesh, camera, tf, quality="reference", threads=threads).image
+
+    def row(label, spc, sec, img):
+        return dict(
+            mapping=label,
+            spc=spc,
+            seconds=sec,
+            rmse_truth=float(np.sqrt(np.mean((img - truth) ** 2))),
+            max_truth=float(np.abs(img - truth).max()),
+            rmse_ref=float(np.sqrt(np.mean((img - ref) ** 2))),
+            max_ref=float(np.abs(img - ref).max()),
+        )
+
     rows = []
     for mapping in ("linear", "exact"):
         for spc in (1, 2, 4, 8, 16):
@@ -201,29 +255,15 @@ def accuracy(size: int, threads: int) -> list[dict]:
             img = amrstitch.render_image(
                 mesh, camera, tf, samples_per_cell=spc, mapping=mapping, threads=threads
             ).image
-            sec = time.perf_counter() - t
-            rows.append(
-                dict(
-                    mapping=mapping,
-                    spc=spc,
-                    seconds=sec,
-                    rmse_truth=float(np.sqrt(np.mean((img - truth) ** 2))),
-                    max_truth=float(np.abs(img - truth).max()),
-                    rmse_ref=float(np.sqrt(np.mean((img - ref) ** 2))),
-                    max_ref=float(np.abs(img - ref).max()),
-                )
-            )
-    rows.append(
-        dict(
-            mapping="reference",
-            spc=64,
-            seconds=float("nan"),
-            rmse_truth=float(np.sqrt(np.mean((ref - truth) ** 2))),
-            max_truth=float(np.abs(ref - truth).max()),
-            rmse_ref=0.0,
-            max_ref=0.0,
-        )
-    )
+            rows.append(row(mapping, spc, time.perf_counter() - t, img))
+    rows.append(row("reference", 64, float("nan"), ref))
+    for ghost in (False, True):
+        src.set_use_ghost_zones(ghost)
+        t = time.perf_counter()
+        im = np.asarray(sc.render()).astype(float)
+        sec = time.perf_counter() - t
+        rows.append(row(f"yt ghost={ghost}", 10, sec, best_orientation(im, truth)))
+    del ds
     return rows
 
 
@@ -260,7 +300,10 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--repeats", type=int, default=2)
-    ap.add_argument("--accuracy-size", type=int, default=64)
+    ap.add_argument("--accuracy-size", type=int, default=128)
+    ap.add_argument(
+        "--unit", type=float, default=0.1, help="opacity unit of the accuracy case (world units)"
+    )
     ap.add_argument("--skip-yt", action="store_true")
     ap.add_argument("--hd", action="store_true", help="also the 1920x1080 memory run")
     args = ap.parse_args()
@@ -279,9 +322,9 @@ def main() -> None:
                 f"{r['ours_final_s'] / r['ours_level0_s']:.1f} | {r['unchained']} | "
                 f"{r['peak_segment_bytes'] / 1e6:.2f}"
             )
-    print(f"\naccuracy at {args.accuracy_size}^2 (premultiplied RGBA)")
-    print("mapping | samples/cell | seconds | RMSE truth | max truth | RMSE ref | max ref")
-    for r in accuracy(args.accuracy_size, args.threads):
+    print(f"\naccuracy at {args.accuracy_size}^2, opacity unit {args.unit} (premultiplied RGBA)")
+    print("renderer/mapping | samples/cell | seconds | RMSE truth | max truth | RMSE ref | max ref")
+    for r in accuracy(args.accuracy_size, args.threads, args.unit):
         print(
             f"{r['mapping']} | {r['spc']} | {r['seconds']:.3f} | {r['rmse_truth']:.2e} | "
             f"{r['max_truth']:.2e} | {r['rmse_ref']:.2e} | {r['max_ref']:.2e}"
