@@ -171,3 +171,22 @@ def test_near_and_far_planes_clip_inside_the_volume():
     np.testing.assert_allclose(out.image[..., 3], expect, atol=2e-6)
     full = amrstitch.render_image(mesh, base, constant_tf(a)).image
     assert out.image[..., 3].sum() < full[..., 3].sum()
+
+
+def test_transparent_cells_are_skipped_exactly():
+    # Cells whose corner values all map to alpha 0 are skipped; making those table
+    # entries 1e-300 instead (no skipping, no visible contribution) changes nothing.
+    h = two_level()
+    mesh = amrstitch.Mesh(h)
+    cam = view(h)
+    rgba = np.array([[1, 0, 0, 0.0], [0, 1, 0, 0.0], [0, 0, 1, 0.6], [1, 1, 1, 0.9]])
+    tiny = rgba.copy()
+    tiny[:2, 3] = 1e-300
+    for scale, lo, hi in (("linear", 0.0, 1.0), ("log", 0.05, 1.0)):
+        a = amrstitch.TransferFunction(rgba, lo, hi, scale=scale)
+        b = amrstitch.TransferFunction(tiny, lo, hi, scale=scale)
+        for mapping in ("linear", "exact"):
+            ia = amrstitch.render_image(mesh, cam, a, mapping=mapping).image
+            ib = amrstitch.render_image(mesh, cam, b, mapping=mapping).image
+            assert ia[..., 3].max() > 0.1
+            np.testing.assert_allclose(ia, ib, atol=1e-12)

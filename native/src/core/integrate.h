@@ -3,6 +3,7 @@
 // the cell's cube parameters, then the transfer function and the level transform.
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 
 #include "core/ray_cell.h"
@@ -24,6 +25,22 @@ struct Shading {
     int samples = 2;
     Mapping mapping = Mapping::Linear;
     double inv_unit = 1.0;  // 1 / tf->unit(): ds in units of the opacity's slab
+
+    // Every sample of a cell with these 8 corner values is transparent: a NaN corner
+    // makes every interpolated value NaN ("no data"), a level opacity weight of 0 or a
+    // value range where the table's alpha is 0 leave alpha 0. Skipping is exact.
+    inline bool skip(const double* v) const {
+        if (style.opacity == 0.0) return true;
+        double lo = v[0], hi = v[0];
+        for (int k = 1; k < 8; ++k) {
+            lo = v[k] < lo ? v[k] : lo;
+            hi = v[k] > hi ? v[k] : hi;
+        }
+        for (int k = 0; k < 8; ++k) {
+            if (std::isnan(v[k])) return true;
+        }
+        return tf->transparent(lo, hi);
+    }
 
     inline void shade(double value, double c[4]) const {
         tf->lookup(value, c);
@@ -47,7 +64,7 @@ inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, co
                           const double* v, const Shading& sh, Accum& acc) {
     const int n = sh.samples;
     const double ds = (tb - ta) / n;
-    if (!(ds > 0)) return;
+    if (!(ds > 0) || sh.skip(v)) return;
     double c[4];
     for (int i = 0; i < n; ++i) {
         const double t = ta + (i + 0.5) * ds;

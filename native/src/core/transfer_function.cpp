@@ -38,6 +38,10 @@ TransferFunction::TransferFunction(std::vector<std::array<double, 4>> rgba, doub
     last_ = static_cast<double>(table_.size() - 1);
     scale_ = last_ / (x1 - x0);
     if (!std::isfinite(scale_)) scale_ = 0.0;
+    opaque_before_.assign(table_.size() + 1, 0);
+    for (size_t i = 0; i < table_.size(); ++i) {
+        opaque_before_[i + 1] = opaque_before_[i] + (table_[i][3] > 0 ? 1 : 0);
+    }
 }
 
 }  // namespace amrstitch

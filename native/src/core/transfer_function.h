@@ -38,11 +38,7 @@ class TransferFunction {
             out[0] = out[1] = out[2] = out[3] = 0.0;
             return;
         }
-        double x = value;
-        if (log_) x = value > 0 ? std::log10(value) : -INFINITY;
-        double f = (x - x0_) * scale_;
-        if (!(f > 0)) f = 0;  // also catches -inf
-        if (f > last_) f = last_;
+        const double f = position(value);
         const size_t i = static_cast<size_t>(f);
         const auto& a = table_[i];
         if (i + 1 >= table_.size()) {
@@ -52,6 +48,15 @@ class TransferFunction {
         const auto& b = table_[i + 1];
         const double w = f - static_cast<double>(i);
         for (int k = 0; k < 4; ++k) out[k] = a[k] + w * (b[k] - a[k]);
+    }
+
+    // True when alpha is 0 for every value in [lo, hi] (so every sample of a cell whose
+    // corner values span at most [lo, hi] is transparent and can be skipped exactly).
+    inline bool transparent(double lo, double hi) const {
+        const double flo = position(lo), fhi = position(hi);
+        const size_t i0 = static_cast<size_t>(flo);
+        const size_t i1 = std::min(table_.size() - 1, static_cast<size_t>(std::ceil(fhi)));
+        return opaque_before_[i1 + 1] == opaque_before_[i0];
     }
 
     // The level transform, in place on a straight colour and alpha.
@@ -71,7 +76,18 @@ class TransferFunction {
     }
 
   private:
+    // Table position in [0, K-1] of a (non-NaN) value.
+    inline double position(double value) const {
+        double x = value;
+        if (log_) x = value > 0 ? std::log10(value) : -INFINITY;
+        double f = (x - x0_) * scale_;
+        if (!(f > 0)) f = 0;  // also catches -inf
+        if (f > last_) f = last_;
+        return f;
+    }
+
     std::vector<std::array<double, 4>> table_;
+    std::vector<size_t> opaque_before_;  // entries with alpha > 0 among the first i
     double vmin_, vmax_;
     bool log_;
     double unit_ = 1.0;
