@@ -49,6 +49,29 @@ bool IndexBox::aligned_to(int64_t ratio) const {
     return true;
 }
 
+void subtract(const IndexBox& a, const IndexBox& b, std::vector<IndexBox>& out) {
+    if (a.intersection(b).empty()) {
+        if (!a.empty()) out.push_back(a);
+        return;
+    }
+    IndexBox rest = a;
+    // Peel off the slabs of `rest` below and above b, one axis at a time.
+    for (int axis = 0; axis < 3; ++axis) {
+        if (rest.lo[axis] < b.lo[axis]) {
+            IndexBox below = rest;
+            below.hi[axis] = b.lo[axis] - 1;
+            out.push_back(below);
+            rest.lo[axis] = b.lo[axis];
+        }
+        if (rest.hi[axis] > b.hi[axis]) {
+            IndexBox above = rest;
+            above.lo[axis] = b.hi[axis] + 1;
+            out.push_back(above);
+            rest.hi[axis] = b.hi[axis];
+        }
+    }
+}
+
 std::string to_string(const IndexBox& box) {
     std::ostringstream s;
     s << "(" << box.lo[0] << "," << box.lo[1] << "," << box.lo[2] << ")-(" << box.hi[0] << ","

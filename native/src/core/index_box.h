@@ -4,6 +4,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace amrstitch {
 
@@ -47,5 +48,8 @@ inline int64_t floor_div(int64_t a, int64_t b) {
 }
 
 std::string to_string(const IndexBox& box);
+
+// a minus b as at most six disjoint boxes (appended to out).
+void subtract(const IndexBox& a, const IndexBox& b, std::vector<IndexBox>& out);
 
 }  // namespace amrstitch

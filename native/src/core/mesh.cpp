@@ -34,33 +34,10 @@ CellShape shape_of(const std::array<uint32_t, 8>& ids, bool all_real) {
     }
 }
 
-// Number of cubes in the union of boxes (holes may overlap): coordinate compression.
-int64_t union_cells(const std::vector<IndexBox>& boxes) {
-    if (boxes.empty()) return 0;
-    std::array<std::vector<int64_t>, 3> cuts;
-    for (const IndexBox& b : boxes)
-        for (int a = 0; a < 3; ++a) {
-            cuts[a].push_back(b.lo[a]);
-            cuts[a].push_back(b.hi[a] + 1);
-        }
-    for (auto& c : cuts) {
-        std::sort(c.begin(), c.end());
-        c.erase(std::unique(c.begin(), c.end()), c.end());
-    }
-    int64_t total = 0;
-    for (size_t k = 0; k + 1 < cuts[2].size(); ++k)
-        for (size_t j = 0; j + 1 < cuts[1].size(); ++j)
-            for (size_t i = 0; i + 1 < cuts[0].size(); ++i) {
-                const Index3 p{cuts[0][i], cuts[1][j], cuts[2][k]};
-                for (const IndexBox& b : boxes) {
-                    if (b.contains(p)) {
-                        total += (cuts[0][i + 1] - cuts[0][i]) * (cuts[1][j + 1] - cuts[1][j]) *
-                                 (cuts[2][k + 1] - cuts[2][k]);
-                        break;
-                    }
-                }
-            }
-    return total;
+int64_t total_cells(const std::vector<IndexBox>& boxes) {
+    int64_t n = 0;
+    for (const IndexBox& b : boxes) n += b.num_cells();
+    return n;
 }
 
 // The six cube faces as (s, t) corner quadruples, ordered so that s, t and the direction
@@ -100,7 +77,8 @@ bool Mesh::covered(int l, const Index3& p) const {
     return hierarchy_->find(l + 1, {p[0] * r, p[1] * r, p[2] * r}).valid();
 }
 
-bool Mesh::representative(int l, const Index3& p, int& rep_level, CellRef& ref) const {
+bool Mesh::representative(int l, const Index3& p, int& rep_level, CellRef& ref,
+                          Index3& rep_index) const {
     if (!hierarchy_->level(l).domain.contains(p)) return false;
     Index3 q = p;
     for (int m = l; m >= 0; --m) {
@@ -111,6 +89,7 @@ bool Mesh::representative(int l, const Index3& p, int& rep_level, CellRef& ref) 
         ref = hierarchy_->find(m, q);
         if (ref.valid()) {
             rep_level = m;
+            rep_index = q;
             return true;
         }
     }
@@ -137,7 +116,16 @@ void Mesh::build_level(int l) {
                 const IndexBox hole =
                     IndexBox{{under.lo[0] - 1, under.lo[1] - 1, under.lo[2] - 1}, under.hi}
                         .intersection(region.cubes);
-                if (!hole.empty()) region.holes.push_back(hole);
+                // Keep holes disjoint: add only what earlier holes do not cover.
+                std::vector<IndexBox> pieces{hole}, next;
+                for (const IndexBox& earlier : region.holes) {
+                    next.clear();
+                    for (const IndexBox& p : pieces) subtract(p, earlier, next);
+                    pieces.swap(next);
+                }
+                for (const IndexBox& p : pieces) {
+                    if (!p.empty()) region.holes.push_back(p);
+                }
             }
         }
         if (!region.cubes.empty()) regions_.push_back(std::move(region));
@@ -166,11 +154,12 @@ Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube) const {
         if (!lev.domain.contains(p)) return out;
         out.ref[c] = hierarchy_->find(l, p);
         out.level[c] = l;
+        out.index[c] = p;
         if (out.ref[c].valid()) {
             out.any_covered = out.any_covered || covered(l, p);
         } else {
             out.all_real = false;
-            if (!representative(l, p, out.level[c], out.ref[c])) return out;
+            if (!representative(l, p, out.level[c], out.ref[c], out.index[c])) return out;
         }
     }
     out.valid = true;
@@ -183,7 +172,8 @@ CellCorners Mesh::corners_of_cube(int l, const Index3& cube) const {
     for (size_t c = 0; c < 8; ++c) {
         cc.vertex[c] = static_cast<uint32_t>(r.ref[c].value_index);
         cc.value[c] = hierarchy_->values()[r.ref[c].value_index];
-        cc.position[c] = vertex_position(cc.vertex[c]);
+        // The same expression as everywhere else a cell centre is needed (bit-identical).
+        cc.position[c] = hierarchy_->cell_centre(r.level[c], r.index[c]);
     }
     return cc;
 }
@@ -491,7 +481,7 @@ CellCounts Mesh::counts() const {
     CellCounts n;
     n.folded_cubes_split = folded_cubes_;
     for (const RegularRegion& r : regions_) {
-        n.dual_hexahedra += static_cast<size_t>(r.cubes.num_cells() - union_cells(r.holes));
+        n.dual_hexahedra += static_cast<size_t>(r.cubes.num_cells() - total_cells(r.holes));
     }
     for (const ExplicitCell& c : cells_) {
         if (c.removed_at != kForever) continue;
@@ -524,7 +514,7 @@ double Mesh::volume() const {
     for (const RegularRegion& r : regions_) {
         const Vec3& dx = hierarchy_->level(r.level).dx;
         v +=
-            static_cast<double>(r.cubes.num_cells() - union_cells(r.holes)) * dx[0] * dx[1] * dx[2];
+            static_cast<double>(r.cubes.num_cells() - total_cells(r.holes)) * dx[0] * dx[1] * dx[2];
     }
     // det J of a trilinear map has degree <= 2 per parameter: 2-point Gauss is exact.
     const double g[2] = {0.5 - 0.5 / std::sqrt(3.0), 0.5 + 0.5 / std::sqrt(3.0)};

@@ -52,7 +52,7 @@ struct RegularRegion {
     int level = 0;
     int box = 0;
     IndexBox cubes;               // lower-corner indices of the cubes: [box.lo, box.hi - 1]
-    std::vector<IndexBox> holes;  // cube ranges with a corner covered by level + 1
+    std::vector<IndexBox> holes;  // disjoint cube ranges with a corner covered by level + 1
 };
 
 struct ExplicitCell {
@@ -127,6 +127,7 @@ class Mesh {
     struct CubeCorners {
         std::array<CellRef, 8> ref;
         std::array<int, 8> level;
+        std::array<Index3, 8> index;  // of each representative, in its level
         bool all_real = true, any_covered = false, valid = false;
     };
     struct CellKey {
@@ -142,7 +143,8 @@ class Mesh {
     void emit_split(const ExplicitCell& cell, const CellCorners& cc);
     bool covered(int l, const Index3& p) const;
     // Finest cell at level <= l holding the centre of lattice point p of level l.
-    bool representative(int l, const Index3& p, int& rep_level, CellRef& ref) const;
+    bool representative(int l, const Index3& p, int& rep_level, CellRef& ref,
+                        Index3& rep_index) const;
     int64_t cube_key(const Index3& c) const;
     const std::vector<CellKey>& lookup(int l) const;
     bool regular_cube(int l, const Index3& c, int& box) const;
