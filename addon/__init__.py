@@ -1,9 +1,16 @@
-"""The thin bpy layer of AMR Stitch (placeholder while the modules land)."""
+"""The thin bpy layer of AMR Stitch: each module registers its own classes."""
+
+from . import cli, dataset, ops_import, ops_render, ops_settings, panels, properties
+
+# Registration order: properties first (operators and panels use them), CLI last.
+_MODULES = (properties, dataset, ops_import, ops_settings, ops_render, panels, cli)
 
 
 def register() -> None:
-    pass
+    for module in _MODULES:
+        module.register()
 
 
 def unregister() -> None:
-    pass
+    for module in reversed(_MODULES):
+        module.unregister()

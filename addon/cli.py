@@ -1,0 +1,89 @@
+"""`blender -b [scene.blend] -c amr_render [input] --out DIR ...`: batch renders."""
+
+import argparse
+import os
+
+import bpy
+
+from . import framing, ops_render, render_job
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="blender -b [scene.blend] -c amr_render",
+        description="Render an AMR dataset headless: every pass and the final image as "
+        "EXR (float, alpha) and PNG. INPUT is a .blend holding an imported dataset and a "
+        "camera, or a data file / plotfile folder (imported and framed by a new camera). "
+        "Without INPUT the already loaded .blend is used.",
+    )
+    p.add_argument("input", nargs="?", help=".blend, plotfile folder or AMR data file")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--field", default="", help="field to render")
+    p.add_argument("--max-level", type=int, default=-1, help="finest level (-1: all)")
+    p.add_argument("--size", type=int, nargs=2, metavar=("W", "H"), help="image size")
+    p.add_argument("--samples-per-cell", type=int, help="Riemann samples per cell")
+    p.add_argument("--mapping", choices=("linear", "exact"))
+    p.add_argument("--order", choices=("top_down", "bottom_up"))
+    p.add_argument("--range", type=float, nargs=2, metavar=("MIN", "MAX"), help="value range")
+    p.add_argument("--log", action="store_true", help="log scale transfer function")
+    p.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
+    p.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
+    return p
+
+
+def _apply(args: argparse.Namespace, scene: bpy.types.Scene) -> None:
+    s = render_job.active_dataset(scene).amr
+    if args.field:
+        s.field = args.field
+    if args.range:
+        s.value_min, s.value_max = args.range
+    if args.log:
+        s.value_scale = "LOG"
+    for name in ("samples_per_cell", "mapping", "order"):
+        value = getattr(args, name)
+        if value is not None:
+            setattr(s, name, value.upper() if isinstance(value, str) else value)
+    for attr, values in (("opacity", args.opacity), ("saturation", args.saturation)):
+        for level, value in zip(s.levels, values or (), strict=False):
+            setattr(level, attr, value)
+    if args.size:
+        scene.render.resolution_x, scene.render.resolution_y = args.size
+        scene.render.resolution_percentage = 100
+
+
+def amr_render(argv: list[str]) -> int:
+    args = _parser().parse_args(argv)
+    if args.input and args.input.endswith(".blend"):
+        bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.input))
+    elif args.input:
+        result = bpy.ops.import_scene.amr_hierarchy(
+            filepath=os.path.abspath(args.input), field=args.field, max_level=args.max_level
+        )
+        if result != {"FINISHED"}:
+            return 1
+        framing.frame_camera(bpy.context.scene, bpy.context.scene.amr.dataset)
+    scene = bpy.context.scene
+    if render_job.active_dataset(scene) is None:
+        print("amr_render: no AMR dataset (give a data file or a .blend with one)")
+        return 1
+    _apply(args, scene)
+    written = ops_render.render_to_files(scene, os.path.abspath(args.out))
+    for path in written:
+        print(f"amr_render: wrote {path}")
+    return 0
+
+
+_handle = None
+
+
+def register() -> None:
+    global _handle
+    if hasattr(bpy.utils, "register_cli_command"):  # Blender 4.2+
+        _handle = bpy.utils.register_cli_command("amr_render", amr_render)
+
+
+def unregister() -> None:
+    global _handle
+    if _handle is not None:
+        bpy.utils.unregister_cli_command(_handle)
+        _handle = None

@@ -1,0 +1,198 @@
+"""Render AMR: progressive passes into the Image Editor, or files in background mode."""
+
+import os
+import queue
+import threading
+from collections.abc import Callable
+
+import bpy
+import numpy as np
+from bpy.props import StringProperty
+
+from . import image_io, render_job
+
+
+def show_pass(name: str, image: np.ndarray) -> bpy.types.Image:
+    """Copy a pass (row 0 at the top) into the float Image `name` (Blender: bottom-up)."""
+    height, width = image.shape[:2]
+    img = bpy.data.images.get(name)
+    if img is None or not img.is_float:
+        img = bpy.data.images.new(name, width, height, alpha=True, float_buffer=True)
+    elif tuple(img.size) != (width, height):
+        img.scale(width, height)
+    img.pixels.foreach_set(np.ascontiguousarray(image[::-1], dtype=np.float32).ravel())
+    img.update()
+    return img
+
+
+def render_to_files(
+    scene: bpy.types.Scene,
+    output_dir: str,
+    control: object | None = None,
+    on_pass: Callable[[int, object], None] | None = None,
+) -> list[str]:
+    """Render synchronously, write every pass and the final image; return the paths.
+
+    `on_pass(index, pass)` runs after each pass is written (a batch script can cancel
+    through `control` there). A cancelled render writes no final image.
+    """
+    import amrstitch
+
+    control = control or amrstitch.RenderControl()
+    snap = render_job.snapshot(scene)
+    os.makedirs(output_dir, exist_ok=True)
+    stem = os.path.join(output_dir, bpy.path.clean_name(snap.name))
+    written: list[str] = []
+    last = None
+    for index, rendered in enumerate(render_job.passes(snap, control)):
+        if control.cancelled:
+            break  # a pass finished after cancel may be partial: keep only complete ones
+        written += image_io.write_pass(rendered.image, f"{stem}_pass{index}")
+        last = rendered
+        if on_pass is not None:
+            on_pass(index, rendered)
+    if last is not None:
+        show_pass(snap.name, last.image)
+        if not control.cancelled:
+            written += image_io.write_pass(last.image, stem)
+    return written
+
+
+def _show_in_image_editor(context: bpy.types.Context, img: bpy.types.Image) -> None:
+    for window in context.window_manager.windows:
+        for area in window.screen.areas:
+            if area.type == "IMAGE_EDITOR":
+                area.spaces.active.image = img
+                area.tag_redraw()
+                return
+
+
+class AMR_OT_render(bpy.types.Operator):
+    """Render the active AMR dataset with the scene camera, pass by pass (Esc cancels)"""
+
+    bl_idname = "amr.render"
+    bl_label = "Render AMR"
+    bl_options = {"REGISTER"}
+
+    output_dir: StringProperty(
+        name="Output Folder",
+        description="Where background renders write the passes (default: the scene's)",
+        subtype="DIR_PATH",
+    )
+
+    @classmethod
+    def poll(cls, context: bpy.types.Context) -> bool:
+        scene = context.scene
+        return (
+            scene is not None
+            and scene.camera is not None
+            and render_job.active_dataset(scene) is not None
+        )
+
+    def execute(self, context: bpy.types.Context) -> set[str]:
+        if bpy.app.background or context.window is None:
+            return self._run_sync(context)
+        return self._start_modal(context)
+
+    def invoke(self, context: bpy.types.Context, _event: bpy.types.Event) -> set[str]:
+        return self.execute(context)
+
+    # --- background: synchronous, files ---
+    def _run_sync(self, context: bpy.types.Context) -> set[str]:
+        out = bpy.path.abspath(self.output_dir or context.scene.amr.output_dir)
+        try:
+            written = render_to_files(context.scene, out)
+        except Exception as exc:
+            self.report({"ERROR"}, f"{exc}")
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"AMR render: {len(written)} files in {out}")
+        return {"FINISHED"}
+
+    # --- interactive: worker thread + modal timer on the main thread ---
+    def _start_modal(self, context: bpy.types.Context) -> set[str]:
+        import amrstitch
+
+        try:
+            snap = render_job.snapshot(context.scene)
+        except Exception as exc:
+            self.report({"ERROR"}, f"{exc}")
+            return {"CANCELLED"}
+        self._name = snap.name
+        self._control = amrstitch.RenderControl()
+        self._queue: queue.Queue = queue.Queue()
+        self._passes = 0
+        self._thread = threading.Thread(target=self._work, args=(snap,), daemon=True)
+        self._thread.start()
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(0.1, window=context.window)
+        wm.progress_begin(0.0, 1.0)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def _work(self, snap: render_job.RenderSnapshot) -> None:
+        try:
+            for rendered in render_job.passes(snap, self._control):
+                if self._control.cancelled:
+                    break
+                self._queue.put(("pass", rendered.image))
+            self._queue.put(("done", None))
+        except Exception as exc:  # reported on the main thread
+            self._queue.put(("error", f"{exc}"))
+
+    def modal(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
+        if event.type == "ESC" and event.value == "PRESS":
+            self._control.cancel()
+        if event.type != "TIMER":
+            return {"PASS_THROUGH"}
+        context.window_manager.progress_update(float(self._control.progress))
+        while True:
+            try:
+                kind, payload = self._queue.get_nowait()
+            except queue.Empty:
+                return {"RUNNING_MODAL"}
+            if kind == "pass":
+                self._passes += 1
+                img = show_pass(self._name, payload)
+                _show_in_image_editor(context, img)
+            else:
+                return self._finish(context, kind, payload)
+
+    def _finish(self, context: bpy.types.Context, kind: str, message: str | None) -> set[str]:
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        self._thread.join()
+        if kind == "error":
+            self.report({"ERROR"}, message)
+            return {"CANCELLED"}
+        if self._control.cancelled:
+            self.report({"WARNING"}, f"AMR render cancelled after {self._passes} passes")
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"AMR render: {self._passes} passes")
+        return {"FINISHED"}
+
+
+def menu_render(self: bpy.types.Menu, _context: bpy.types.Context) -> None:
+    self.layout.separator()
+    self.layout.operator(AMR_OT_render.bl_idname, icon="RENDER_STILL")
+
+
+_keymaps: list = []
+
+
+def register() -> None:
+    bpy.utils.register_class(AMR_OT_render)
+    bpy.types.TOPBAR_MT_render.append(menu_render)
+    kc = bpy.context.window_manager.keyconfigs.addon
+    if kc is not None:  # None in background mode
+        km = kc.keymaps.new(name="Screen", space_type="EMPTY")
+        kmi = km.keymap_items.new(AMR_OT_render.bl_idname, "F12", "PRESS", ctrl=True, shift=True)
+        _keymaps.append((km, kmi))
+
+
+def unregister() -> None:
+    for km, kmi in _keymaps:
+        km.keymap_items.remove(kmi)
+    _keymaps.clear()
+    bpy.types.TOPBAR_MT_render.remove(menu_render)
+    bpy.utils.unregister_class(AMR_OT_render)

@@ -1,0 +1,174 @@
+"""Settings saved in the .blend: per dataset (on its collection) and per level."""
+
+import bpy
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    EnumProperty,
+    FloatProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+# No `from __future__ import annotations` here: bpy reads property annotations live.
+
+# Facts about the imported file live as plain custom properties on the collection, so
+# they show in Collection Properties > Custom Properties and survive without the add-on.
+KEY_PATH = "amr_path"
+KEY_FIELD = "amr_field"
+KEY_FIELDS = "amr_fields"
+KEY_TIME = "amr_time"
+
+
+def _show_boxes_update(self: "AMRLevelSettings", _context: bpy.types.Context) -> None:
+    if self.collection is not None:
+        self.collection.hide_viewport = not self.show_boxes
+        self.collection.hide_render = True  # boxes are a guide, never rendered by Cycles
+
+
+class AMRLevelSettings(bpy.types.PropertyGroup):
+    """Level transfer function weights (paper section 7) and box visibility."""
+
+    opacity: FloatProperty(
+        name="Opacity",
+        description="Weight of this level's opacity in the level transfer function",
+        default=1.0,
+        min=0.0,
+        soft_max=1.0,
+        max=10.0,
+        subtype="FACTOR",
+    )
+    saturation: FloatProperty(
+        name="Saturation",
+        description="Scale of the colour saturation of this level",
+        default=1.0,
+        min=0.0,
+        max=1.0,
+        subtype="FACTOR",
+    )
+    show_boxes: BoolProperty(
+        name="Show Boxes",
+        description="Show this level's grid boxes in the viewport",
+        default=True,
+        update=_show_boxes_update,
+    )
+    collection: PointerProperty(type=bpy.types.Collection, name="Collection")
+
+
+def _field_search(
+    self: "AMRDatasetSettings", _context: bpy.types.Context, _edit_text: str
+) -> list[str]:
+    coll = self.id_data
+    return [str(f) for f in coll.get(KEY_FIELDS, [])]
+
+
+class AMRDatasetSettings(bpy.types.PropertyGroup):
+    """Render settings of one imported dataset, stored on its collection."""
+
+    is_dataset: BoolProperty(default=False, options={"HIDDEN"})
+    field: StringProperty(
+        name="Field",
+        description="Field to render (the file's fields; another one reloads the data)",
+        search=_field_search,
+    )
+    max_level: IntProperty(
+        name="Max Level",
+        description="Finest level to load and render (-1: all)",
+        default=-1,
+        min=-1,
+    )
+    value_min: FloatProperty(name="Min", description="Value mapped to the ramp's left end")
+    value_max: FloatProperty(
+        name="Max", description="Value mapped to the ramp's right end", default=1.0
+    )
+    data_min: FloatProperty(options={"HIDDEN"})
+    data_max: FloatProperty(options={"HIDDEN"}, default=1.0)
+    value_scale: EnumProperty(
+        name="Scale",
+        items=(
+            ("LINEAR", "Linear", "Map values linearly onto the ramp"),
+            ("LOG", "Log", "Map log10 of values onto the ramp (values must be positive)"),
+        ),
+        default="LINEAR",
+    )
+    ramp: PointerProperty(
+        type=bpy.types.Texture,
+        name="Transfer Function",
+        description="Texture holding the base transfer function's colour ramp",
+    )
+    density: FloatProperty(
+        name="Density",
+        description="Opacity per unit length (world units) at ramp alpha 1",
+        default=1.0,
+        min=0.0,
+        soft_max=100.0,
+    )
+    levels: CollectionProperty(type=AMRLevelSettings)
+    samples_per_cell: IntProperty(
+        name="Samples per Cell",
+        description="Riemann sum samples per cell along a ray (paper: 2)",
+        default=2,
+        min=1,
+        max=256,
+        soft_max=32,
+    )
+    mapping: EnumProperty(
+        name="Mapping",
+        description="How a ray's cell parameters are found between entry and exit",
+        items=(
+            ("LINEAR", "Linear", "Interpolate cell parameters linearly (paper, fast)"),
+            ("EXACT", "Exact", "Invert the trilinear map at every sample (accurate)"),
+        ),
+        default="LINEAR",
+    )
+    order: EnumProperty(
+        name="Order",
+        description="Order of the progressive passes",
+        items=(
+            ("TOP_DOWN", "Top-Down", "Coarse level first, then refine"),
+            ("BOTTOM_UP", "Bottom-Up", "Finest level first, then the coarser ones"),
+        ),
+        default="TOP_DOWN",
+    )
+    root: PointerProperty(
+        type=bpy.types.Object,
+        name="Root",
+        description="Empty whose transform places the data in the world",
+    )
+
+
+def _is_dataset(_self: "AMRSceneSettings", coll: bpy.types.Collection) -> bool:
+    return coll.amr.is_dataset
+
+
+class AMRSceneSettings(bpy.types.PropertyGroup):
+    dataset: PointerProperty(
+        type=bpy.types.Collection,
+        name="Dataset",
+        description="Imported AMR dataset that AMR renders use",
+        poll=_is_dataset,
+    )
+    output_dir: StringProperty(
+        name="Output",
+        description="Folder for the passes written by background renders",
+        default="//amr_render",
+        subtype="DIR_PATH",
+    )
+
+
+_CLASSES = (AMRLevelSettings, AMRDatasetSettings, AMRSceneSettings)
+
+
+def register() -> None:
+    for cls in _CLASSES:
+        bpy.utils.register_class(cls)
+    bpy.types.Collection.amr = PointerProperty(type=AMRDatasetSettings)
+    bpy.types.Scene.amr = PointerProperty(type=AMRSceneSettings)
+
+
+def unregister() -> None:
+    del bpy.types.Scene.amr
+    del bpy.types.Collection.amr
+    for cls in reversed(_CLASSES):
+        bpy.utils.unregister_class(cls)
