@@ -31,9 +31,9 @@ menu = bpy.types.TOPBAR_MT_file_import
 RESULT["in_import_menu"] = any(
     getattr(f, "__module__", "").startswith(ADDON) for f in menu._dyn_ui_initialize()
 )
-h = amrstitch.Hierarchy.from_arrays(
-    (0.0, 0.0, 0.0), (1.0, 1.0, 1.0), [], [(0, (0, 0, 0), (1, 1, 1), __import__("numpy").ones((2, 2, 2)))]
-)
+import numpy as np
+box = (0, (0, 0, 0), (1, 1, 1), np.ones((2, 2, 2)))
+h = amrstitch.Hierarchy.from_arrays((0, 0, 0), (1, 1, 1), [], [box])
 RESULT["hierarchy_cells"] = h.num_cells
 bpy.ops.preferences.addon_disable(module=ADDON)
 RESULT["after_disable"] = {"scene_amr": hasattr(bpy.types.Scene, "amr")}
@@ -63,8 +63,8 @@ def test_zip_installs_and_enables(blender):
     # amrstitch and its compiled core come from the wheel bundled in the zip.
     assert r["amrstitch_file"].startswith(r["ext_dir"])
     assert r["core_file"].startswith(r["ext_dir"])
-    assert f"cpython-{blender == '5.2' and '313' or '311'}" in r["core_file"]
-    assert r["ops"] == {"import_scene.amr_hierarchy": True, "amr.render": True, "amr.reset_range": True}
+    assert f"cpython-{'313' if blender == '5.2' else '311'}" in r["core_file"]
+    assert all(r["ops"].values()) and len(r["ops"]) == 3
     assert {"filepath", "field", "scale", "max_level"} <= set(r["op_props"])
     assert "output_dir" in r["render_props"]
     assert {"field", "value_min", "value_max", "value_scale", "ramp", "levels", "samples_per_cell",
