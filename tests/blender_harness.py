@@ -31,6 +31,15 @@ REPO = "user_default"
 ADDON_ID = "amr_stitch"
 
 
+def data_dir() -> Path:
+    """The shared real datasets: ../shared/data from the project root (or a parent's)."""
+    for parent in (ROOT, *ROOT.parents):
+        candidate = parent.parent / "shared" / "data"
+        if candidate.is_dir():
+            return candidate
+    raise FileNotFoundError(f"no shared/data next to {ROOT} or its parents")
+
+
 class BlenderError(RuntimeError):
     """The child Blender failed; the message holds its output."""
 
