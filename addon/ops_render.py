@@ -7,9 +7,10 @@ from collections.abc import Callable
 
 import bpy
 import numpy as np
+from amrstitch.cli import write_pass
 from bpy.props import StringProperty
 
-from . import image_io, render_job
+from . import render_job
 
 
 def show_pass(name: str, image: np.ndarray) -> bpy.types.Image:
@@ -47,14 +48,14 @@ def render_to_files(
     for index, rendered in enumerate(render_job.passes(snap, control)):
         if control.cancelled:
             break  # a pass finished after cancel may be partial: keep only complete ones
-        written += image_io.write_pass(rendered.image, f"{stem}_pass{index}")
+        written += write_pass(rendered.image, f"{stem}_pass{index}")
         last = rendered
         if on_pass is not None:
             on_pass(index, rendered)
     if last is not None:
         show_pass(snap.name, last.image)
         if not control.cancelled:
-            written += image_io.write_pass(last.image, stem)
+            written += write_pass(last.image, stem)
     return written
 
 

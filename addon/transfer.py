@@ -7,15 +7,7 @@ saved with the .blend (the dataset's settings point at it, which keeps it alive)
 
 import bpy
 import numpy as np
-
-# (position, linear RGBA): transparent deep blue, through teal and amber, to opaque white.
-DEFAULT_RAMP = (
-    (0.00, (0.02, 0.03, 0.20, 0.00)),
-    (0.30, (0.00, 0.35, 0.55, 0.08)),
-    (0.60, (0.10, 0.75, 0.55, 0.30)),
-    (0.85, (1.00, 0.65, 0.10, 0.65)),
-    (1.00, (1.00, 0.97, 0.90, 1.00)),
-)
+from amrstitch.cli import DEFAULT_STOPS as DEFAULT_RAMP  # shared with the batch CLI
 
 
 def new_ramp_texture(name: str, stops: tuple = DEFAULT_RAMP) -> bpy.types.Texture:
