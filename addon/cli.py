@@ -23,7 +23,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=int, nargs=2, metavar=("W", "H"), help="image size")
     p.add_argument("--samples-per-cell", type=int, help="Riemann samples per cell")
     p.add_argument("--mapping", choices=("linear", "exact"))
-    p.add_argument("--order", choices=("top_down", "bottom_up"))
+    p.add_argument("--order", choices=("top-down", "bottom-up"))
     p.add_argument("--range", type=float, nargs=2, metavar=("MIN", "MAX"), help="value range")
     p.add_argument("--log", action="store_true", help="log scale transfer function")
     p.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
@@ -42,7 +42,8 @@ def _apply(args: argparse.Namespace, scene: bpy.types.Scene) -> None:
     for name in ("samples_per_cell", "mapping", "order"):
         value = getattr(args, name)
         if value is not None:
-            setattr(s, name, value.upper() if isinstance(value, str) else value)
+            value = value.upper().replace("-", "_") if isinstance(value, str) else value
+            setattr(s, name, value)
     for attr, values in (("opacity", args.opacity), ("saturation", args.saturation)):
         for level, value in zip(s.levels, values or (), strict=False):
             setattr(level, attr, value)

@@ -99,7 +99,7 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
     )
     density: FloatProperty(
         name="Density",
-        description="Opacity per unit length (world units) at ramp alpha 1",
+        description="Extinction per world unit where the ramp's alpha is 1",
         default=1.0,
         min=0.0,
         soft_max=100.0,

@@ -47,10 +47,11 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
     s = coll.amr
     data_to_world = s.root.matrix_world.copy() if s.root else None
     view, projection, width, height = camera.camera_matrices(scene, data_to_world)
-    # Opacity is per unit length; the renderer measures length in data units.
+    # The ramp's alpha times density is extinction per world unit; the renderer wants
+    # the opacity of a slab one data unit thick.
     data_unit = float(np.mean(data_to_world.to_scale())) if data_to_world else 1.0
     rgba = transfer.sample_ramp(s.ramp.color_ramp) if s.ramp else transfer_default()
-    rgba[:, 3] *= s.density * data_unit
+    rgba[:, 3] = slab_opacity(rgba[:, 3], s.density * data_unit)
     if s.value_scale == "LOG" and (s.value_min <= 0.0 or s.value_max <= 0.0):
         raise ValueError("Log scale needs a positive value range")
     return RenderSnapshot(
@@ -68,10 +69,15 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
         value_scale=s.value_scale.lower(),
         level_opacity=[lv.opacity for lv in s.levels],
         level_saturation=[lv.saturation for lv in s.levels],
-        order=s.order.lower(),
+        order=s.order.lower().replace("_", "-"),
         samples_per_cell=s.samples_per_cell,
         mapping=s.mapping.lower(),
     )
+
+
+def slab_opacity(alpha: np.ndarray, extinction: float) -> np.ndarray:
+    """Opacity of a unit slab for extinction `alpha * extinction` per unit length."""
+    return (1.0 - np.exp(-np.clip(alpha, 0.0, None) * extinction)).astype(np.float32)
 
 
 def transfer_default() -> np.ndarray:

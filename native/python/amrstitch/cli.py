@@ -154,12 +154,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--ortho-scale", type=float, help="orthographic view width instead")
     r.add_argument("--range", type=float, nargs=2, metavar=("MIN", "MAX"))
     r.add_argument("--log", action="store_true", help="log scale transfer function")
-    r.add_argument("--density", type=float, help="opacity per unit length at alpha 1")
+    r.add_argument("--density", type=float, help="extinction per unit length at alpha 1")
     r.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
     r.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
     r.add_argument("--samples-per-cell", type=int, default=2)
     r.add_argument("--mapping", choices=("linear", "exact"), default="linear")
-    r.add_argument("--order", choices=("top_down", "bottom_up"), default="top_down")
+    r.add_argument("--order", choices=("top-down", "bottom-up"), default="top-down")
     return p
 
 
@@ -194,7 +194,9 @@ def render_command(args: argparse.Namespace) -> int:
     cam = amrstitch.Camera.from_matrices(look_at(eye, target, args.up), proj, width, height)
     vmin, vmax = args.range if args.range else h.value_range
     rgba = stops_rgba()
-    rgba[:, 3] *= args.density if args.density else 4.0 / (2 * radius)
+    # Ramp alpha times density is extinction per unit length -> opacity of a unit slab.
+    density = args.density if args.density else 4.0 / (2 * radius)
+    rgba[:, 3] = 1.0 - np.exp(-rgba[:, 3] * density)
     tf = amrstitch.TransferFunction(rgba, vmin, vmax, "log" if args.log else "linear")
     n = h.num_levels
     opacity = (list(args.opacity or []) + [1.0] * n)[:n]

@@ -1,0 +1,87 @@
+"""Make the demo .blend: AMRClaw blast wave (frame 3), camera, transfer function, weights.
+
+Run inside a Blender that has the AMR Stitch extension enabled, e.g.
+    blender -b --factory-startup --python sample_scenes/make_demo_scene.py -- --out demo.blend
+(sample_scenes/render_demo.py does this in a bare Blender for you.)
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+import bpy
+
+
+def data_file() -> Path:
+    here = Path(__file__).resolve().parent
+    for parent in here.parents:
+        candidate = parent / "shared" / "data" / "amrclaw" / "euler_3d_radial_r22" / "fort.q0003"
+        if candidate.is_file():
+            return candidate
+    raise FileNotFoundError("shared/data/amrclaw/euler_3d_radial_r22/fort.q0003 not found")
+
+
+def addon_module(name: str) -> object:
+    """A module of the installed add-on (its package name depends on the repository)."""
+    import importlib
+
+    for pkg in bpy.context.preferences.addons.keys():
+        if pkg.endswith("amr_stitch"):
+            return importlib.import_module(f"{pkg}.addon.{name}")
+    raise RuntimeError("the AMR Stitch extension is not enabled")
+
+
+# Density of the blast wave: ambient gas is 1.0 (kept transparent), the rarefied core
+# is below it (faint blue), the compressed shell above it (teal to amber to white).
+def transfer_stops(vmin: float, vmax: float) -> tuple:
+    def at(value: float) -> float:
+        return (value - vmin) / (vmax - vmin)
+
+    return (
+        (0.0, (0.05, 0.15, 0.60, 0.20)),
+        (at(0.97), (0.05, 0.20, 0.60, 0.00)),
+        (at(1.03), (0.00, 0.45, 0.60, 0.00)),
+        (at(1.25), (0.00, 0.55, 0.60, 0.25)),
+        (at(1.90), (1.00, 0.55, 0.10, 0.60)),
+        (1.0, (1.00, 0.95, 0.80, 1.00)),
+    )
+
+
+def make_scene(size: tuple[int, int] = (640, 480)) -> bpy.types.Collection:
+    # Start light-free and empty (resetting to factory settings would disable add-ons).
+    for obj in list(bpy.data.objects):
+        bpy.data.objects.remove(obj)
+    scene = bpy.context.scene
+    scene.render.resolution_x, scene.render.resolution_y = size
+    scene.render.resolution_percentage = 100
+    status = bpy.ops.import_scene.amr_hierarchy(filepath=str(data_file()), field="density")
+    if status != {"FINISHED"}:
+        raise RuntimeError("import failed")
+    coll = scene.amr.dataset
+    s = coll.amr
+    addon_module("transfer").set_ramp(s.ramp.color_ramp, transfer_stops(s.value_min, s.value_max))
+    s.density = 6.0
+    s.samples_per_cell = 2
+    # Coarse levels a little desaturated, so the refinement reads at a glance.
+    for level, (opacity, saturation) in zip(
+        s.levels, ((1.0, 0.55), (1.0, 0.8), (1.0, 1.0)), strict=False
+    ):
+        level.opacity, level.saturation = opacity, saturation
+    addon_module("framing").frame_camera(scene, coll, direction=(1.0, -1.3, 0.8), lens=50.0)
+    scene.world = scene.world or bpy.data.worlds.new("World")
+    scene.amr.output_dir = "//render"
+    return coll
+
+
+def main(argv: list[str]) -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--out", required=True, help="where to save the .blend")
+    parser.add_argument("--size", type=int, nargs=2, default=(640, 480))
+    args = parser.parse_args(argv)
+    make_scene(tuple(args.size))
+    bpy.ops.wm.save_as_mainfile(filepath=str(Path(args.out).resolve()))
+    print(f"make_demo_scene: saved {args.out}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[sys.argv.index("--") + 1 :] if "--" in sys.argv else [])
