@@ -77,7 +77,8 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
 
 def slab_opacity(alpha: np.ndarray, extinction: float) -> np.ndarray:
     """Opacity of a unit slab for extinction `alpha * extinction` per unit length."""
-    return (1.0 - np.exp(-np.clip(alpha, 0.0, None) * extinction)).astype(np.float32)
+    opacity = 1.0 - np.exp(-np.clip(alpha, 0.0, None) * extinction)
+    return np.minimum(opacity, 1.0 - 1e-6).astype(np.float32)  # finite extinction
 
 
 def transfer_default() -> np.ndarray:
