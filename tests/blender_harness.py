@@ -102,7 +102,7 @@ def run_in_blender(
                 f"--- stdout\n{proc.stdout[-4000:]}\n--- stderr\n{proc.stderr[-4000:]}"
             )
         result = json.loads(result_file.read_text())
-        result["_stdout"] = proc.stdout
+        result["_stdout"], result["_stderr"] = proc.stdout, proc.stderr
         return result
 
 

@@ -74,3 +74,10 @@ def test_zip_installs_and_enables(blender):
     assert r["in_import_menu"]
     assert r["hierarchy_cells"] == 8
     assert r["after_disable"]["scene_amr"] is False
+    # Every user folder (config, scripts, extensions, resources, datafiles) is the
+    # harness's temporary one: nothing from the machine's Blender setup leaks in.
+    tmp_root = r["ext_dir"].rsplit("/", 1)[0]
+    assert all(d.startswith(tmp_root) for d in info["user_dirs"].values())
+    assert info["user_resource_root"].startswith(tmp_root)
+    # Registering and unregistering printed no error.
+    assert "Traceback" not in r["_stdout"] + r["_stderr"]
