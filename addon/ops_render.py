@@ -59,13 +59,24 @@ def render_to_files(
     return written
 
 
+def _image_editors(context: bpy.types.Context) -> list[bpy.types.Area]:
+    return [
+        area
+        for window in context.window_manager.windows
+        for area in window.screen.areas
+        if area.type == "IMAGE_EDITOR"
+    ]
+
+
 def _show_in_image_editor(context: bpy.types.Context, img: bpy.types.Image) -> None:
-    for window in context.window_manager.windows:
-        for area in window.screen.areas:
-            if area.type == "IMAGE_EDITOR":
-                area.spaces.active.image = img
-                area.tag_redraw()
-                return
+    """Show the image in an open Image Editor, or open one as F12 does."""
+    areas = _image_editors(context)
+    if not areas:
+        bpy.ops.render.view_show("INVOKE_DEFAULT")  # a render window with an Image Editor
+        areas = _image_editors(context)
+    for area in areas[:1]:
+        area.spaces.active.image = img
+        area.tag_redraw()
 
 
 class AMR_OT_render(bpy.types.Operator):
@@ -81,11 +92,14 @@ class AMR_OT_render(bpy.types.Operator):
         subtype="DIR_PATH",
     )
 
+    _running = False  # one interactive render at a time
+
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
         scene = context.scene
         return (
-            scene is not None
+            not cls._running
+            and scene is not None
             and scene.camera is not None
             and render_job.active_dataset(scene) is not None
         )
@@ -122,6 +136,8 @@ class AMR_OT_render(bpy.types.Operator):
         self._control = amrstitch.RenderControl()
         self._queue: queue.Queue = queue.Queue()
         self._passes = 0
+        self._num_passes = max(1, len(snap.level_opacity))
+        AMR_OT_render._running = True
         self._thread = threading.Thread(target=self._work, args=(snap,), daemon=True)
         self._thread.start()
         wm = context.window_manager
@@ -143,9 +159,11 @@ class AMR_OT_render(bpy.types.Operator):
     def modal(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
         if event.type == "ESC" and event.value == "PRESS":
             self._control.cancel()
+            return {"RUNNING_MODAL"}
         if event.type != "TIMER":
-            return {"PASS_THROUGH"}
-        context.window_manager.progress_update(float(self._control.progress))
+            return {"PASS_THROUGH"}  # the interface stays live while the core works
+        done = min(self._passes + float(self._control.progress), self._num_passes)
+        context.window_manager.progress_update(done / self._num_passes)
         while True:
             try:
                 kind, payload = self._queue.get_nowait()
@@ -163,6 +181,7 @@ class AMR_OT_render(bpy.types.Operator):
         wm.event_timer_remove(self._timer)
         wm.progress_end()
         self._thread.join()
+        AMR_OT_render._running = False
         if kind == "error":
             self.report({"ERROR"}, message)
             return {"CANCELLED"}
