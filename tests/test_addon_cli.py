@@ -1,0 +1,72 @@
+"""Batch entries: `blender -b -c amr_render ...` and `python -m amrstitch render ...`."""
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import OpenImageIO as oiio
+from blender_harness import ROOT, data_dir, run_in_blender
+
+FRAME0 = data_dir() / "amrclaw" / "euler_3d_radial_r22" / "fort.q0000"
+
+# The bpy module has no command line, so the registered command's handler is called
+# the way `blender -c amr_render ARGS...` calls it.
+CLI = """
+import importlib
+cli = importlib.import_module(ADDON + ".addon.cli")
+RESULT["rc_data"] = cli.amr_render([ARGS["data"], "--out", ARGS["tmp"] + "/data",
+                                    "--size", "40", "30", "--opacity", "1", "0.5", "0.5"])
+RESULT["camera"] = bpy.context.scene.camera is not None
+bpy.ops.wm.save_as_mainfile(filepath=ARGS["tmp"] + "/scene.blend")
+bpy.ops.wm.read_homefile(use_empty=True)
+RESULT["rc_blend"] = cli.amr_render([ARGS["tmp"] + "/scene.blend", "--out", ARGS["tmp"] + "/blend",
+                                     "--size", "32", "24"])
+RESULT["rc_missing"] = cli.amr_render([ARGS["tmp"] + "/nothing.q", "--out", ARGS["tmp"] + "/x"])
+"""
+
+
+def images(folder: Path) -> dict[str, np.ndarray]:
+    out = {}
+    for exr in sorted(folder.glob("*.exr")):
+        inp = oiio.ImageInput.open(str(exr))
+        out[exr.name] = np.asarray(inp.read_image("float"))
+        inp.close()
+    return out
+
+
+def test_blender_cli_command_renders_data_and_blend(tmp_path):
+    r = run_in_blender(CLI, args={"tmp": str(tmp_path), "data": str(FRAME0)})
+    assert (r["rc_data"], r["rc_blend"], r["rc_missing"]) == (0, 0, 1)
+    assert r["camera"]
+    data, blend = images(tmp_path / "data"), images(tmp_path / "blend")
+    assert "fort_q0000.exr" in data and "fort_q0000_pass0.exr" in data
+    assert data["fort_q0000.exr"].shape == (30, 40, 4)
+    assert blend["fort_q0000.exr"].shape == (24, 32, 4)
+    for image in (*data.values(), *blend.values()):
+        assert np.isfinite(image).all() and image[..., 3].max() > 0.01
+
+
+def test_python_m_amrstitch_render_without_blender(tmp_path):
+    wheel = next((ROOT / "dist" / "wheels").glob(f"amrstitch-*-cp{sys.version_info[0]}"
+                                                  f"{sys.version_info[1]}-*.whl"))  # fmt: skip
+    site = tmp_path / "site"
+    zipfile.ZipFile(wheel).extractall(site)  # the built wheel, not a dev build
+    out = tmp_path / "out"
+    proc = subprocess.run(
+        [sys.executable, "-m", "amrstitch", "render", str(FRAME0), "--out", str(out),
+         "--size", "40", "30", "--eye", "5", "-4", "3", "--order", "top-down"],
+        env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"},
+        capture_output=True, text=True, timeout=300, cwd=tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    found = images(out)
+    assert len([n for n in found if "_pass" in n]) == 3  # three levels, top-down
+    assert found["fort_q0000.exr"].shape == (30, 40, 4)
+    assert all(np.isfinite(i).all() and i[..., 3].max() > 0.01 for i in found.values())
+    bad = subprocess.run(
+        [sys.executable, "-m", "amrstitch", "render", str(tmp_path / "none"), "--out", str(out)],
+        env={"PYTHONPATH": str(site)}, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert bad.returncode == 1 and "none" in bad.stderr
