@@ -54,14 +54,20 @@ def _apply(args: argparse.Namespace, scene: bpy.types.Scene) -> None:
 
 def amr_render(argv: list[str]) -> int:
     args = _parser().parse_args(argv)
+    try:
+        return _render(args)
+    except (RuntimeError, ValueError, OSError) as exc:  # bpy.ops raise RuntimeError
+        print(f"amr_render: {exc}".strip())
+        return 1
+
+
+def _render(args: argparse.Namespace) -> int:
     if args.input and args.input.endswith(".blend"):
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.input))
     elif args.input:
-        result = bpy.ops.import_scene.amr_hierarchy(
+        bpy.ops.import_scene.amr_hierarchy(
             filepath=os.path.abspath(args.input), field=args.field, max_level=args.max_level
         )
-        if result != {"FINISHED"}:
-            return 1
         framing.frame_camera(bpy.context.scene, bpy.context.scene.amr.dataset)
     scene = bpy.context.scene
     if render_job.active_dataset(scene) is None:

@@ -34,6 +34,9 @@ def build_dataset(
     vmin, vmax = (float(v) for v in hierarchy.value_range)
     if not (math.isfinite(vmin) and math.isfinite(vmax)):
         vmin, vmax = 0.0, 1.0
+    if vmax <= vmin:  # a constant field: centre it on the ramp
+        pad = 0.5 * abs(vmin) or 0.5
+        vmin, vmax = vmin - pad, vmax + pad
     settings.data_min, settings.data_max = vmin, vmax
     settings.value_min, settings.value_max = vmin, vmax
     settings.ramp = transfer.new_ramp_texture(f"{name} Transfer Function")

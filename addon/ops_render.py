@@ -7,7 +7,7 @@ from collections.abc import Callable
 
 import bpy
 import numpy as np
-from amrstitch.cli import write_pass
+from amrstitch.cli import file_stem, write_pass
 from bpy.props import StringProperty
 
 from . import render_job
@@ -42,7 +42,7 @@ def render_to_files(
     control = control or amrstitch.RenderControl()
     snap = render_job.snapshot(scene)
     os.makedirs(output_dir, exist_ok=True)
-    stem = os.path.join(output_dir, bpy.path.clean_name(snap.name))
+    stem = os.path.join(output_dir, file_stem(snap.name))
     written: list[str] = []
     last = None
     for index, rendered in enumerate(render_job.passes(snap, control)):

@@ -52,6 +52,8 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
     data_unit = float(np.mean(data_to_world.to_scale())) if data_to_world else 1.0
     rgba = transfer.sample_ramp(s.ramp.color_ramp) if s.ramp else transfer_default()
     rgba[:, 3] = slab_opacity(rgba[:, 3], s.density * data_unit)
+    if not s.value_min < s.value_max:
+        raise ValueError("The value range needs Min below Max")
     if s.value_scale == "LOG" and (s.value_min <= 0.0 or s.value_max <= 0.0):
         raise ValueError("Log scale needs a positive value range")
     return RenderSnapshot(

@@ -54,13 +54,15 @@ cam = scene.camera.data
 cam.type = ARGS["type"]
 cam.shift_x, cam.shift_y = ARGS["shift"]
 if cam.type == "ORTHO":
-    cam.ortho_scale = 3.0
+    cam.ortho_scale = 6.0
 s = coll.amr
 mod("transfer").set_ramp(s.ramp.color_ramp, ((0.0, (1, 1, 1, 1)), (1.0, (1, 1, 1, 1))))
 s.density = 6.0  # ~e^-10 through the box: opaque but for grazing rays at the edge
 coll.amr.root.location = (0.3, 0.2, -0.1)  # the root's transform must be honoured
 coll.amr.root.rotation_euler = (0.2, -0.1, 0.4)
 coll.amr.root.scale = (1.5, 1.5, 1.5)
+bpy.context.view_layer.update()
+mod("framing").frame_camera(scene, coll, direction=(1.0, -1.3, 0.8), lens=35.0)
 bpy.context.view_layer.update()
 # World positions of the corners of the rendered region (hull of the cell centres)
 # and of a box corner.
@@ -90,7 +92,7 @@ def read_exr(path: str) -> np.ndarray:
 
 
 @pytest.mark.parametrize(
-    "cam_type, shift", [("PERSP", (0.12, -0.07)), ("ORTHO", (-0.05, 0.1))], ids=["persp", "ortho"]
+    "cam_type, shift", [("PERSP", (0.12, -0.07)), ("ORTHO", (-0.06, 0.05))], ids=["persp", "ortho"]
 )
 def test_camera_pixels_match_blender(tmp_path, cam_type, shift):
     r = run_in_blender(CAMERA, args={"tmp": str(tmp_path), "type": cam_type, "shift": shift})
@@ -102,6 +104,7 @@ def test_camera_pixels_match_blender(tmp_path, cam_type, shift):
     ys, xs = np.nonzero(image[..., 3] > 0.5)
     assert len(xs) > 20
     lo, hi = blender_px.min(axis=0), blender_px.max(axis=0)
+    assert (lo > 1).all() and (hi < np.array([80, 60]) - 1).all()  # all in frame
     assert xs.min() == pytest.approx(lo[0], abs=1.0) and xs.max() + 1 == pytest.approx(
         hi[0], abs=1.0
     )
@@ -169,7 +172,7 @@ scene, coll = setup(ARGS["path"])
 status = bpy.ops.amr.render(output_dir=ARGS["tmp"] + "/out")
 RESULT["status"] = sorted(status)
 RESULT["levels"] = len(coll.amr.levels)
-RESULT["name"] = bpy.path.clean_name(coll.name)
+RESULT["name"] = coll.name.replace(".", "_")
 img = bpy.data.images[coll.name]
 RESULT["image"] = [list(img.size), img.is_float]
 control = amrstitch.RenderControl()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 from collections.abc import Sequence
 
@@ -123,6 +124,11 @@ def _write(path: str, pixels: np.ndarray, fmt: str) -> None:
     os.replace(partial, path)
 
 
+def file_stem(name: str) -> str:
+    """A dataset name as a file name stem: fort.q0003 -> fort_q0003."""
+    return re.sub(r"[^A-Za-z0-9_-]", "_", name) or "amr"
+
+
 def write_pass(image: np.ndarray, stem: str) -> list[str]:
     """Write `stem`.exr (float, premultiplied alpha) and `stem`.png; return both paths.
 
@@ -202,7 +208,7 @@ def render_command(args: argparse.Namespace) -> int:
     opacity = (list(args.opacity or []) + [1.0] * n)[:n]
     saturation = (list(args.saturation or []) + [1.0] * n)[:n]
     os.makedirs(args.out, exist_ok=True)
-    stem = os.path.join(args.out, os.path.basename(os.path.normpath(h.source)) or "amr")
+    stem = os.path.join(args.out, file_stem(os.path.basename(os.path.normpath(h.source))))
     last = None
     for index, rendered in enumerate(
         amrstitch.render(
