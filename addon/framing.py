@@ -18,8 +18,14 @@ def frame_camera(
     coll: bpy.types.Collection,
     direction: tuple[float, float, float] = (1.0, -1.4, 0.9),
     lens: float = 50.0,
+    fill: float = 1.05,
+    target: tuple[float, float, float] | None = None,
 ) -> bpy.types.Object:
-    """Point the scene camera (created if missing) at the dataset from `direction`."""
+    """Point the scene camera (created if missing) at the dataset from `direction`.
+
+    fill: distance in bounding-sphere radii that fit the view (smaller is closer);
+    target: the world point to look at (default: the centre of the level-0 boxes).
+    """
     cam = scene.camera
     if cam is None:
         cam = bpy.data.objects.new("Camera", bpy.data.cameras.new("Camera"))
@@ -27,9 +33,11 @@ def frame_camera(
         scene.camera = cam
     cam.data.lens = lens
     centre, radius = dataset_bounds(coll)
+    if target is not None:
+        centre = Vector(target)
     half_fov = 0.5 * min(cam.data.angle_x, cam.data.angle_y)
     view_dir = Vector(direction).normalized()
-    cam.location = centre + view_dir * (1.05 * radius / np.sin(half_fov))
+    cam.location = centre + view_dir * (fill * radius / np.sin(half_fov))
     cam.rotation_euler = (-view_dir).to_track_quat("-Z", "Y").to_euler()
     cam.data.clip_start = radius * 0.01
     cam.data.clip_end = radius * 100.0

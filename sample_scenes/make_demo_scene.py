@@ -31,20 +31,25 @@ def addon_module(name: str) -> object:
     raise RuntimeError("the AMR Stitch extension is not enabled")
 
 
-# Density of the blast wave: ambient gas is 1.0 (kept transparent), the rarefied core
-# is below it (faint blue), the compressed shell above it (teal to amber to white).
-def transfer_stops(vmin: float, vmax: float) -> tuple:
-    def at(value: float) -> float:
-        return (value - vmin) / (vmax - vmin)
+# Density of the blast wave at t = 1.5: ambient gas is 1.0 (kept transparent), the
+# rarefied region behind the shock dips to 0.85 (faint blue), the shell peaks near 1.12
+# (teal to amber) and the dense core at the corner reaches 3.35 (orange to white).
+STOPS = (
+    (0.84, (0.15, 0.35, 1.00, 0.50)),
+    (0.95, (0.15, 0.35, 1.00, 0.00)),
+    (1.03, (1.00, 0.45, 0.05, 0.00)),
+    (1.10, (1.00, 0.45, 0.05, 0.60)),
+    (1.50, (1.00, 0.75, 0.30, 0.50)),
+    (3.35, (1.00, 1.00, 0.90, 1.00)),
+)
 
-    return (
-        (0.0, (0.05, 0.15, 0.60, 0.20)),
-        (at(0.97), (0.05, 0.20, 0.60, 0.00)),
-        (at(1.03), (0.00, 0.45, 0.60, 0.00)),
-        (at(1.25), (0.00, 0.55, 0.60, 0.25)),
-        (at(1.90), (1.00, 0.55, 0.10, 0.60)),
-        (1.0, (1.00, 0.95, 0.80, 1.00)),
-    )
+DENSITY = 3.0  # extinction per world unit where the ramp's alpha is 1
+VIEW = (-1.0, -1.2, 0.9)  # camera direction from the centre: the cut faces x=0, y=0
+
+
+def transfer_stops(vmin: float, vmax: float) -> tuple:
+    """STOPS on the ramp's [0, 1] for the value range [vmin, vmax]."""
+    return tuple((min(max((v - vmin) / (vmax - vmin), 0.0), 1.0), rgba) for v, rgba in STOPS)
 
 
 def make_scene(size: tuple[int, int] = (640, 480)) -> bpy.types.Collection:
@@ -60,14 +65,17 @@ def make_scene(size: tuple[int, int] = (640, 480)) -> bpy.types.Collection:
     coll = scene.amr.dataset
     s = coll.amr
     addon_module("transfer").set_ramp(s.ramp.color_ramp, transfer_stops(s.value_min, s.value_max))
-    s.density = 6.0
+    s.density = DENSITY
     s.samples_per_cell = 2
     # Coarse levels a little desaturated, so the refinement reads at a glance.
     for level, (opacity, saturation) in zip(
         s.levels, ((1.0, 0.55), (1.0, 0.8), (1.0, 1.0)), strict=False
     ):
         level.opacity, level.saturation = opacity, saturation
-    addon_module("framing").frame_camera(scene, coll, direction=(1.0, -1.3, 0.8), lens=50.0)
+    # The blast sits in the corner at the origin: look at it, not at the domain's centre.
+    addon_module("framing").frame_camera(
+        scene, coll, direction=VIEW, lens=50.0, fill=0.7, target=(0.75, 0.75, 0.6)
+    )
     scene.world = scene.world or bpy.data.worlds.new("World")
     scene.amr.output_dir = "//render"
     return coll

@@ -29,11 +29,33 @@ RESULT["status"] = sorted(status)
 """
 
 
+def write_montage(out: Path, passes: list[Path], target: Path) -> None:
+    """The passes side by side over dark grey (the README's picture)."""
+    import numpy as np
+    import OpenImageIO as oiio
+
+    straight = oiio.ImageSpec()
+    straight.attribute("oiio:UnassociatedAlpha", 1)
+    tiles = []
+    for png in passes:
+        inp = oiio.ImageInput.open(str(png), straight)
+        tiles.append(inp.read_image("uint8").astype(np.float32) / 255.0)
+        inp.close()
+    rgba = np.concatenate(tiles, axis=1)
+    rgb = rgba[..., :3] * rgba[..., 3:] + 0.12 * (1.0 - rgba[..., 3:])
+    pixels = np.round(rgb * 255).astype(np.uint8)
+    image = oiio.ImageOutput.create(str(target))
+    image.open(str(target), oiio.ImageSpec(pixels.shape[1], pixels.shape[0], 3, "uint8"))
+    image.write_image(pixels)
+    image.close()
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", default="out", help="output folder (default: out)")
     parser.add_argument("--size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
     parser.add_argument("--blender", default="5.2", choices=("5.2", "4.5"))
+    parser.add_argument("--montage", type=Path, help="also write the passes side by side")
     args = parser.parse_args()
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -60,6 +82,8 @@ def main() -> int:
           f"total {time.perf_counter() - t0:.1f} s)")  # fmt: skip
     for name in files:
         print(f"  {name}")
+    if args.montage:
+        write_montage(out, sorted(out.glob("*_pass*.png")), args.montage)
     return 0
 
 

@@ -109,6 +109,8 @@ def _write(path: str, pixels: np.ndarray, fmt: str) -> None:
     spec.channelnames = ("R", "G", "B", "A")
     if path.endswith(".exr"):
         spec.attribute("compression", "zip")
+    else:  # the PNG preview holds straight alpha already; OIIO must not divide again
+        spec.attribute("oiio:UnassociatedAlpha", 1)
     root, ext = os.path.splitext(path)
     partial = f"{root}.partial{ext}"
     out = oiio.ImageOutput.create(partial)
