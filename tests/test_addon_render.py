@@ -197,11 +197,20 @@ def test_background_render_writes_every_pass_and_cancel_leaves_no_partial(tmp_pa
         assert image.shape == (48, 64, 4)
         assert np.isfinite(image).all()
         assert image[..., 3].max() > 0.05 and image[..., 3].min() < image[..., 3].max()
-        png = exr.with_suffix(".png")
-        inp = oiio.ImageInput.open(str(png))
+        # The PNG preview is the EXR in sRGB with straight alpha.
+        straight = oiio.ImageSpec()
+        straight.attribute("oiio:UnassociatedAlpha", 1)
+        inp = oiio.ImageInput.open(str(exr.with_suffix(".png")), straight)
         assert (inp.spec().width, inp.spec().height, inp.spec().nchannels) == (64, 48, 4)
-        assert inp.read_image("uint8").max() > 0
+        png = inp.read_image("uint8").astype(int)
         inp.close()
+        assert np.abs(png[..., 3] - np.round(255 * image[..., 3])).max() <= 1
+        alpha = image[..., 3:]
+        linear = np.divide(image[..., :3], alpha, out=np.zeros_like(image[..., :3]),
+                           where=alpha > 0.05)  # fmt: skip
+        srgb = np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055)
+        solid = alpha[..., 0] > 0.05
+        assert np.abs(png[..., :3][solid] - np.round(255 * np.clip(srgb, 0, 1))[solid]).max() <= 1
     np.testing.assert_array_equal(read_exr(str(passes[-1])), read_exr(str(out / f"{name}.exr")))
     # Cancelled after the first pass: that pass complete, nothing else, no partial file.
     assert r["cancelled"]
