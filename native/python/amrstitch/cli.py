@@ -33,56 +33,6 @@ def stops_rgba(stops: Sequence = DEFAULT_STOPS, count: int = 256) -> np.ndarray:
     return np.stack([np.interp(t, pos, col[:, c]) for c in range(4)], axis=1).astype(np.float32)
 
 
-# ----------------------------------------------------------------------------- camera
-
-
-def look_at(eye: Sequence[float], target: Sequence[float], up: Sequence[float]) -> np.ndarray:
-    """World-to-camera 4x4 (camera looks down -Z, Y up: the OpenGL/Blender convention)."""
-    eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
-    back = eye - target
-    back /= np.linalg.norm(back)
-    right = np.cross(up, back)
-    if np.linalg.norm(right) < 1e-12:
-        raise ValueError("camera up vector is parallel to the view direction")
-    right /= np.linalg.norm(right)
-    true_up = np.cross(back, right)
-    m = np.eye(4)
-    m[0, :3], m[1, :3], m[2, :3] = right, true_up, back
-    m[:3, 3] = -m[:3, :3] @ eye
-    return m
-
-
-def projection(
-    width: int,
-    height: int,
-    *,
-    fov_deg: float = 40.0,
-    ortho_scale: float | None = None,
-    near: float = 1e-3,
-    far: float = 1e6,
-) -> np.ndarray:
-    """OpenGL projection; fov (or ortho_scale) spans the larger image side, as Blender's
-    sensor fit AUTO does."""
-    aspect = width / height
-    if ortho_scale is not None:
-        half_x = half_y = ortho_scale / 2
-    else:
-        half_x = half_y = near * np.tan(np.radians(fov_deg) / 2)
-    if aspect >= 1:
-        half_y /= aspect
-    else:
-        half_x *= aspect
-    p = np.zeros((4, 4))
-    if ortho_scale is not None:
-        p[0, 0], p[1, 1] = 1.0 / half_x, 1.0 / half_y
-        p[2, 2], p[2, 3], p[3, 3] = -2 / (far - near), -(far + near) / (far - near), 1.0
-    else:
-        p[0, 0], p[1, 1] = near / half_x, near / half_y
-        p[2, 2], p[2, 3] = -(far + near) / (far - near), -2 * far * near / (far - near)
-        p[3, 2] = -1.0
-    return p
-
-
 # ----------------------------------------------------------------------------- images
 
 
@@ -158,8 +108,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--eye", type=float, nargs=3, help="camera position (default: framed)")
     r.add_argument("--target", type=float, nargs=3, help="look-at point (default: centre)")
     r.add_argument("--up", type=float, nargs=3, default=(0.0, 0.0, 1.0))
-    r.add_argument("--fov", type=float, default=40.0, help="field of view, degrees")
-    r.add_argument("--ortho-scale", type=float, help="orthographic view width instead")
+    r.add_argument("--fov", type=float, default=40.0, help="vertical field of view, degrees")
+    r.add_argument("--ortho-scale", type=float, help="orthographic view height instead")
     r.add_argument("--range", type=float, nargs=2, metavar=("MIN", "MAX"))
     r.add_argument("--log", action="store_true", help="log scale transfer function")
     r.add_argument("--density", type=float, help="extinction per unit length at alpha 1")
@@ -188,23 +138,18 @@ def render_command(args: argparse.Namespace) -> int:
         eye = np.asarray(args.eye)
     else:
         direction = np.array([1.0, -1.4, 0.9]) / np.linalg.norm([1.0, -1.4, 0.9])
-        eye = target + direction * 1.05 * radius / np.sin(np.radians(args.fov) / 2)
+        eye = target + direction * 1.1 * radius / np.sin(np.radians(args.fov) / 2)
     width, height = args.size
-    dist = float(np.linalg.norm(eye - target))
-    proj = projection(
-        width,
-        height,
-        fov_deg=args.fov,
-        ortho_scale=args.ortho_scale,
-        near=dist * 1e-3,
-        far=dist + 4 * radius,
-    )
-    cam = amrstitch.Camera.from_matrices(look_at(eye, target, args.up), proj, width, height)
+    eye, target = [float(v) for v in eye], [float(v) for v in target]
+    if args.ortho_scale:
+        cam = amrstitch.Camera.orthographic(eye, target, args.up, args.ortho_scale, width, height)
+    else:
+        cam = amrstitch.Camera.look_at(eye, target, args.up, args.fov, width, height)
     vmin, vmax = args.range if args.range else h.value_range
     rgba = stops_rgba()
     # Ramp alpha times density is extinction per unit length -> opacity of a unit slab.
     density = args.density if args.density else 4.0 / (2 * radius)
-    rgba[:, 3] = 1.0 - np.exp(-rgba[:, 3] * density)
+    rgba[:, 3] = np.minimum(1.0 - np.exp(-rgba[:, 3] * density), 1.0 - 1e-6)
     tf = amrstitch.TransferFunction(rgba, vmin, vmax, "log" if args.log else "linear")
     n = h.num_levels
     opacity = (list(args.opacity or []) + [1.0] * n)[:n]
