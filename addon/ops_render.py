@@ -1,8 +1,6 @@
 """Render AMR: progressive passes into the Image Editor, or files in background mode."""
 
 import os
-import queue
-import threading
 from collections.abc import Callable
 
 import bpy
@@ -11,6 +9,7 @@ from amrstitch.cli import file_stem, write_pass
 from bpy.props import StringProperty
 
 from . import render_job
+from .worker import RenderWorker
 
 
 def show_pass(name: str, image: np.ndarray) -> bpy.types.Image:
@@ -125,70 +124,43 @@ class AMR_OT_render(bpy.types.Operator):
 
     # --- interactive: worker thread + modal timer on the main thread ---
     def _start_modal(self, context: bpy.types.Context) -> set[str]:
-        import amrstitch
-
         try:
-            snap = render_job.snapshot(context.scene)
+            self._worker = RenderWorker(render_job.snapshot(context.scene)).start()
         except Exception as exc:
             self.report({"ERROR"}, f"{exc}")
             return {"CANCELLED"}
-        self._name = snap.name
-        self._control = amrstitch.RenderControl()
-        self._queue: queue.Queue = queue.Queue()
-        self._passes = 0
-        self._num_passes = max(1, len(snap.level_opacity))
         AMR_OT_render._running = True
-        self._thread = threading.Thread(target=self._work, args=(snap,), daemon=True)
-        self._thread.start()
         wm = context.window_manager
         self._timer = wm.event_timer_add(0.1, window=context.window)
         wm.progress_begin(0.0, 1.0)
         wm.modal_handler_add(self)
         return {"RUNNING_MODAL"}
 
-    def _work(self, snap: render_job.RenderSnapshot) -> None:
-        try:
-            for rendered in render_job.passes(snap, self._control):
-                if self._control.cancelled:
-                    break
-                self._queue.put(("pass", rendered.image))
-            self._queue.put(("done", None))
-        except Exception as exc:  # reported on the main thread
-            self._queue.put(("error", f"{exc}"))
-
     def modal(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
+        worker = self._worker
         if event.type == "ESC" and event.value == "PRESS":
-            self._control.cancel()
+            worker.cancel()
             return {"RUNNING_MODAL"}
         if event.type != "TIMER":
             return {"PASS_THROUGH"}  # the interface stays live while the core works
-        done = min(self._passes + float(self._control.progress), self._num_passes)
-        context.window_manager.progress_update(done / self._num_passes)
-        while True:
-            try:
-                kind, payload = self._queue.get_nowait()
-            except queue.Empty:
-                return {"RUNNING_MODAL"}
-            if kind == "pass":
-                self._passes += 1
-                img = show_pass(self._name, payload)
-                _show_in_image_editor(context, img)
-            else:
-                return self._finish(context, kind, payload)
+        for rendered in worker.poll():
+            _show_in_image_editor(context, show_pass(worker.snap.name, rendered.image))
+        context.window_manager.progress_update(worker.progress)
+        return self._finish(context) if worker.finished else {"RUNNING_MODAL"}
 
-    def _finish(self, context: bpy.types.Context, kind: str, message: str | None) -> set[str]:
+    def _finish(self, context: bpy.types.Context) -> set[str]:
         wm = context.window_manager
         wm.event_timer_remove(self._timer)
         wm.progress_end()
-        self._thread.join()
         AMR_OT_render._running = False
-        if kind == "error":
-            self.report({"ERROR"}, message)
+        worker = self._worker
+        if worker.error is not None:
+            self.report({"ERROR"}, worker.error)
             return {"CANCELLED"}
-        if self._control.cancelled:
-            self.report({"WARNING"}, f"AMR render cancelled after {self._passes} passes")
+        if worker.control.cancelled:
+            self.report({"WARNING"}, f"AMR render cancelled after {worker.passes_done} passes")
             return {"CANCELLED"}
-        self.report({"INFO"}, f"AMR render: {self._passes} passes")
+        self.report({"INFO"}, f"AMR render: {worker.passes_done} passes")
         return {"FINISHED"}
 
 
