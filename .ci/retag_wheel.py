@@ -74,6 +74,10 @@ def retag(src: Path, dest_dir: Path) -> Path:
     files[record_name] = ("\n".join(record) + "\n").encode()
 
     dest_dir.mkdir(parents=True, exist_ok=True)
+    # One wheel per Python tag: drop ones left by a build on another glibc.
+    for old in dest_dir.glob(f"{name}-{version}-{py_tag}-{abi_tag}-*.whl"):
+        if old != out:
+            old.unlink()
     tmp = out.with_suffix(".whl.tmp")
     with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
         for info in infos:  # keep order and permissions; RECORD stays last
