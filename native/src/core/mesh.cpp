@@ -63,26 +63,35 @@ int64_t union_cells(const std::vector<IndexBox>& boxes) {
     return total;
 }
 
+// The six cube faces as (s, t) corner quadruples, ordered so that s, t and the direction
+// towards the inside form a right-handed frame like the cube's (u, v, w).
+constexpr int kSplitFaces[6][4] = {{0, 2, 4, 6}, {1, 5, 3, 7}, {0, 4, 1, 5},
+                                   {2, 3, 6, 7}, {0, 1, 2, 3}, {4, 6, 5, 7}};
+
 }  // namespace
 
 Mesh::Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level)
     : hierarchy_(std::move(hierarchy)) {
     const int finest = hierarchy_->num_levels() - 1;
     max_level_ = (max_level < 0 || max_level > finest) ? finest : max_level;
+    if (hierarchy_->num_cells() >= (size_t(1) << 31)) {
+        throw HierarchyError(hierarchy_->source() +
+                             ": more than 2^31 cells; vertex ids would overflow");
+    }
+    for (int l = 0; l <= max_level_; ++l) {
+        const Level& lev = hierarchy_->level(l);
+        for (size_t b = 0; b < lev.boxes.size(); ++b) {
+            box_starts_.push_back({lev.offsets[b], l, static_cast<int32_t>(b)});
+        }
+    }
+    std::sort(box_starts_.begin(), box_starts_.end(),
+              [](const BoxStart& a, const BoxStart& b) { return a.offset < b.offset; });
     search_radius_.assign(static_cast<size_t>(max_level_ + 1), 1);
     lookup_.resize(static_cast<size_t>(max_level_ + 1));
     for (int l = 0; l <= max_level_; ++l) build_level(l);
-    std::unordered_map<size_t, uint32_t>().swap(vertex_map_);
-}
-
-uint32_t Mesh::vertex_id(int level, const CellRef& ref) {
-    auto it = vertex_map_.find(ref.value_index);
-    if (it != vertex_map_.end()) return it->second;
-    const size_t box_start = hierarchy_->level(level).offsets[static_cast<size_t>(ref.box)];
-    const uint32_t id = static_cast<uint32_t>(vertices_.size());
-    vertices_.push_back({level, ref.box, static_cast<uint32_t>(ref.value_index - box_start)});
-    vertex_map_.emplace(ref.value_index, id);
-    return id;
+    cells_.shrink_to_fit();
+    regions_.shrink_to_fit();
+    apexes_.shrink_to_fit();
 }
 
 bool Mesh::covered(int l, const Index3& p) const {
@@ -149,84 +158,188 @@ void Mesh::build_level(int l) {
     }
 }
 
-void Mesh::emit_shell_cube(int l, int b, const Index3& cube) {
+Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube) const {
+    CubeCorners out;
     const Level& lev = hierarchy_->level(l);
-    ExplicitCell cell;
-    cell.level = static_cast<int16_t>(l);
-    bool owner_checked = false, all_real = true, any_covered = false;
-    double displacement = 0;
-    for (int c = 0; c < 8; ++c) {
-        const Index3 p = add(cube, kCornerOffset[static_cast<size_t>(c)]);
-        if (!lev.domain.contains(p)) return;
-        CellRef ref = hierarchy_->find(l, p);
-        int rep_level = l;
-        if (ref.valid()) {
-            // The box of the first real corner owns the cube, so each cube is emitted once.
-            if (!owner_checked) {
-                if (ref.box != b) return;
-                owner_checked = true;
-            }
-            any_covered = any_covered || covered(l, p);
-        } else {
-            all_real = false;
-            if (!representative(l, p, rep_level, ref)) return;
-            // How far the representative sits from the lattice point, in level-l cells.
-            const Vec3 centre = hierarchy_->cell_centre(l, p);
-            const Level& rl = hierarchy_->level(rep_level);
-            const IndexBox& rb = rl.boxes[static_cast<size_t>(ref.box)];
-            const int64_t off =
-                static_cast<int64_t>(ref.value_index - rl.offsets[static_cast<size_t>(ref.box)]);
-            const Index3 q{rb.lo[0] + off % rb.extent(0),
-                           rb.lo[1] + (off / rb.extent(0)) % rb.extent(1),
-                           rb.lo[2] + off / (rb.extent(0) * rb.extent(1))};
-            const Vec3 qc = hierarchy_->cell_centre(rep_level, q);
-            for (int a = 0; a < 3; ++a)
-                displacement = std::max(displacement, std::abs(qc[a] - centre[a]) / lev.dx[a]);
-        }
-        cell.vertex[static_cast<size_t>(c)] = vertex_id(rep_level, ref);
-    }
-    cell.shape = shape_of(cell.vertex, all_real);
-    cell.removed_at = any_covered ? l + 1 : kForever;
-    int& radius = search_radius_[static_cast<size_t>(l)];
-    radius = std::max(radius, static_cast<int>(std::ceil(displacement)) + 1);
-    cells_.push_back(cell);
-}
-
-Vec3 Mesh::vertex_position(uint32_t v) const {
-    const Vertex& vx = vertices_[v];
-    const IndexBox& box = hierarchy_->level(vx.level).boxes[static_cast<size_t>(vx.box)];
-    const int64_t off = vx.offset, nx = box.extent(0), ny = box.extent(1);
-    const Index3 p{box.lo[0] + off % nx, box.lo[1] + (off / nx) % ny, box.lo[2] + off / (nx * ny)};
-    return hierarchy_->cell_centre(vx.level, p);
-}
-
-double Mesh::vertex_value(uint32_t v) const {
-    const Vertex& vx = vertices_[v];
-    return hierarchy_->box_data(vx.level, vx.box)[vx.offset];
-}
-
-CellCorners Mesh::corners(const ExplicitCell& cell) const {
-    CellCorners out;
     for (size_t c = 0; c < 8; ++c) {
-        out.vertex[c] = cell.vertex[c];
-        out.position[c] = vertex_position(cell.vertex[c]);
-        out.value[c] = vertex_value(cell.vertex[c]);
+        const Index3 p = add(cube, kCornerOffset[c]);
+        if (!lev.domain.contains(p)) return out;
+        out.ref[c] = hierarchy_->find(l, p);
+        out.level[c] = l;
+        if (out.ref[c].valid()) {
+            out.any_covered = out.any_covered || covered(l, p);
+        } else {
+            out.all_real = false;
+            if (!representative(l, p, out.level[c], out.ref[c])) return out;
+        }
     }
+    out.valid = true;
     return out;
 }
 
-Index3 Mesh::cube_of(const ExplicitCell& cell) const {
+CellCorners Mesh::corners_of_cube(int l, const Index3& cube) const {
+    const CubeCorners r = resolve(l, cube);
+    CellCorners cc;
     for (size_t c = 0; c < 8; ++c) {
-        const Vertex& vx = vertices_[cell.vertex[c]];
-        if (vx.level != cell.level) continue;
-        const IndexBox& box = hierarchy_->level(vx.level).boxes[static_cast<size_t>(vx.box)];
-        const int64_t off = vx.offset, nx = box.extent(0), ny = box.extent(1);
-        const Index3 p{box.lo[0] + off % nx, box.lo[1] + (off / nx) % ny,
-                       box.lo[2] + off / (nx * ny)};
-        const Index3& o = kCornerOffset[c];
-        return {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
+        cc.vertex[c] = static_cast<uint32_t>(r.ref[c].value_index);
+        cc.value[c] = hierarchy_->values()[r.ref[c].value_index];
+        cc.position[c] = vertex_position(cc.vertex[c]);
     }
-    return {0, 0, 0};  // unreachable: every explicit cell has a real corner
+    return cc;
+}
+
+void Mesh::emit_shell_cube(int l, int b, const Index3& cube) {
+    // The box of the first real corner owns the cube, so each cube is emitted once.
+    const Level& lev = hierarchy_->level(l);
+    for (size_t c = 0; c < 8; ++c) {
+        const Index3 p = add(cube, kCornerOffset[c]);
+        if (!lev.domain.contains(p)) return;
+        const CellRef ref = hierarchy_->find(l, p);
+        if (ref.valid()) {
+            if (ref.box != b) return;
+            break;
+        }
+    }
+    const CubeCorners r = resolve(l, cube);
+    if (!r.valid) return;
+    ExplicitCell cell;
+    cell.cube = {static_cast<int32_t>(cube[0]), static_cast<int32_t>(cube[1]),
+                 static_cast<int32_t>(cube[2])};
+    cell.level = static_cast<int16_t>(l);
+    cell.removed_at = r.any_covered ? l + 1 : kForever;
+    const CellCorners cc = corners_of_cube(l, cube);
+    cell.shape = shape_of(cc.vertex, r.all_real);
+    // How far representatives sit from their lattice points bounds the point-location search.
+    double displacement = 0;
+    for (size_t c = 0; c < 8; ++c) {
+        const Vec3 lattice = hierarchy_->cell_centre(l, add(cube, kCornerOffset[c]));
+        for (int a = 0; a < 3; ++a) {
+            displacement =
+                std::max(displacement, std::abs(cc.position[c][a] - lattice[a]) / lev.dx[a]);
+        }
+    }
+    int& radius = search_radius_[static_cast<size_t>(l)];
+    radius = std::max(radius, static_cast<int>(std::ceil(displacement)) + 1);
+    if (cell.shape != CellShape::DualHex && folds(cc, l)) {
+        emit_split(cell, cc);
+    } else {
+        cells_.push_back(cell);
+    }
+}
+
+bool Mesh::folds(const CellCorners& cc, int level) const {
+    const Vec3& dx = hierarchy_->level(level).dx;
+    const double tol = -1e-9 * dx[0] * dx[1] * dx[2];
+    for (int k = 0; k <= 2; ++k)
+        for (int j = 0; j <= 2; ++j)
+            for (int i = 0; i <= 2; ++i) {
+                const Vec3 t{0.5 * i, 0.5 * j, 0.5 * k};
+                if (trilinear_jacobian(cc.position, t).det() < tol) return true;
+            }
+    return false;
+}
+
+void Mesh::emit_split(const ExplicitCell& cell, const CellCorners& cc) {
+    ++folded_cubes_;
+    const Index3 cube = cube_of(cell);
+    std::vector<int> faces;
+    for (int n = 0; n < 6; ++n) {
+        std::array<uint32_t, 4> ids;
+        for (size_t k = 0; k < 4; ++k) ids[k] = cc.vertex[static_cast<size_t>(kSplitFaces[n][k])];
+        std::sort(ids.begin(), ids.end());
+        if (std::unique(ids.begin(), ids.end()) - ids.begin() < 3) continue;  // no area
+        faces.push_back(n);
+    }
+    // The apex must see every face from inside. Try points of the cube's own map and
+    // keep the one whose worst piece has the largest Jacobian.
+    const Vec3& dx = hierarchy_->level(cell.level).dx;
+    const double unit = dx[0] * dx[1] * dx[2];
+    auto worst_jacobian = [&](const Vec3& q) {
+        double worst = std::numeric_limits<double>::infinity();
+        for (int f : faces) {
+            std::array<Vec3, 8> p;
+            for (size_t n = 0; n < 4; ++n)
+                p[n] = cc.position[static_cast<size_t>(kSplitFaces[f][n])];
+            for (size_t n = 4; n < 8; ++n) p[n] = q;
+            for (double h : {0.05, 0.5, 0.95})
+                for (double t : {0.0, 0.5, 1.0})
+                    for (double u : {0.0, 0.5, 1.0}) {
+                        worst = std::min(worst, trilinear_jacobian(p, {u, t, h}).det() / unit);
+                    }
+        }
+        return worst;
+    };
+    Vec3 best_t{0.5, 0.5, 0.5};
+    double best = -std::numeric_limits<double>::infinity();
+    for (int k = 1; k <= 7; ++k)
+        for (int j = 1; j <= 7; ++j)
+            for (int i = 1; i <= 7; ++i) {
+                const Vec3 t{i / 8.0, j / 8.0, k / 8.0};
+                const double score = worst_jacobian(trilinear_position(cc.position, t));
+                if (score > best) {
+                    best = score;
+                    best_t = t;
+                }
+            }
+    if (!(best > 0)) {
+        throw HierarchyError(hierarchy_->source() + ": level " + std::to_string(cell.level) +
+                             ": cannot build a valid stitch cell at lattice cube (" +
+                             std::to_string(cube[0]) + "," + std::to_string(cube[1]) + "," +
+                             std::to_string(cube[2]) + ")");
+    }
+    // Value and position of the apex come from the same trilinear weights, so a field
+    // linear in space stays exactly linear.
+    apexes_.push_back({trilinear_position(cc.position, best_t), trilinear_value(cc.value, best_t)});
+    for (int f : faces) {
+        ExplicitCell piece = cell;
+        piece.apex = static_cast<int32_t>(apexes_.size() - 1);
+        piece.face = static_cast<uint8_t>(f);
+        std::array<uint32_t, 4> ids;
+        for (size_t k = 0; k < 4; ++k) ids[k] = cc.vertex[static_cast<size_t>(kSplitFaces[f][k])];
+        std::sort(ids.begin(), ids.end());
+        piece.shape = std::unique(ids.begin(), ids.end()) - ids.begin() == 4
+                          ? CellShape::Pyramid
+                          : CellShape::Tetrahedron;
+        cells_.push_back(piece);
+    }
+}
+
+Vec3 Mesh::vertex_position(uint32_t v) const {
+    const size_t n = hierarchy_->num_cells();
+    if (v >= n) return apexes_[v - n].position;
+    auto it = std::upper_bound(box_starts_.begin(), box_starts_.end(), size_t(v),
+                               [](size_t x, const BoxStart& s) { return x < s.offset; });
+    --it;
+    const IndexBox& box = hierarchy_->level(it->level).boxes[static_cast<size_t>(it->box)];
+    const int64_t off = static_cast<int64_t>(v - it->offset), nx = box.extent(0),
+                  ny = box.extent(1);
+    const Index3 p{box.lo[0] + off % nx, box.lo[1] + (off / nx) % ny, box.lo[2] + off / (nx * ny)};
+    return hierarchy_->cell_centre(it->level, p);
+}
+
+double Mesh::vertex_value(uint32_t v) const {
+    const size_t n = hierarchy_->num_cells();
+    return v >= n ? apexes_[v - n].value : hierarchy_->values()[v];
+}
+
+CellCorners Mesh::corners(const ExplicitCell& cell) const {
+    const CellCorners cube = corners_of_cube(cell.level, cube_of(cell));
+    if (!cell.split()) return cube;
+    CellCorners out;
+    for (size_t k = 0; k < 4; ++k) {
+        const size_t c = static_cast<size_t>(kSplitFaces[cell.face][k]);
+        out.vertex[k] = cube.vertex[c];
+        out.position[k] = cube.position[c];
+        out.value[k] = cube.value[c];
+    }
+    const Apex& apex = apexes_[static_cast<size_t>(cell.apex)];
+    for (size_t k = 4; k < 8; ++k) {
+        out.vertex[k] =
+            static_cast<uint32_t>(hierarchy_->num_cells() + static_cast<size_t>(cell.apex));
+        out.position[k] = apex.position;
+        out.value[k] = apex.value;
+    }
+    return out;
 }
 
 int64_t Mesh::cube_key(const Index3& c) const {
@@ -292,21 +405,31 @@ int Mesh::locate_explicit(int l, const Vec3& p, double* value, bool count_all) c
                 if (key < 0) continue;
                 auto it = std::lower_bound(keys.begin(), keys.end(), key,
                                            [](const CellKey& a, int64_t kk) { return a.key < kk; });
-                if (it == keys.end() || it->key != key) continue;
-                const CellCorners cc = corners(cells_[it->cell]);
-                Vec3 t{0.5, 0.5, 0.5};
-                if (!invert_trilinear(cc.position, p, t)) continue;
-                bool inside = true;
-                for (int a = 0; a < 3; ++a) inside = inside && t[a] >= -kTol && t[a] <= 1 + kTol;
-                if (!inside) continue;
-                if (found == 0 && value) {
-                    for (double& x : t) x = std::min(1.0, std::max(0.0, x));
-                    *value = trilinear_value(cc.value, t);
+                // A split cube has several pieces under one key.
+                for (; it != keys.end() && it->key == key; ++it) {
+                    const CellCorners cc = corners(cells_[it->cell]);
+                    Vec3 t{0.5, 0.5, 0.5};
+                    if (!locate_in_cell(cc.position, p, t, kTol)) continue;
+                    if (found == 0 && value) {
+                        for (double& x : t) x = std::min(1.0, std::max(0.0, x));
+                        *value = trilinear_value(cc.value, t);
+                    }
+                    ++found;
+                    if (!count_all) return found;
                 }
-                ++found;
-                if (!count_all) return found;
             }
     return found;
+}
+
+std::vector<size_t> Mesh::explicit_cells_at(const Vec3& p) const {
+    std::vector<size_t> out;
+    for (size_t n = 0; n < cells_.size(); ++n) {
+        if (cells_[n].removed_at != kForever) continue;
+        const CellCorners cc = corners(cells_[n]);
+        Vec3 t{0.5, 0.5, 0.5};
+        if (locate_in_cell(cc.position, p, t, 0.0)) out.push_back(n);
+    }
+    return out;
 }
 
 double Mesh::sample(const Vec3& p) const {
@@ -320,13 +443,27 @@ double Mesh::sample(const Vec3& p) const {
             c[a] = static_cast<int64_t>(std::floor(x));
             t[a] = x - static_cast<double>(c[a]);
         }
-        int box = -1;
-        if (regular_cube(l, c, box)) {
+        // A point on a lattice plane belongs to the cubes on both sides; the one below may
+        // be the only one there (the outermost cell centres of a box).
+        int on_plane = 0;
+        for (int a = 0; a < 3; ++a) on_plane |= (t[a] < 1e-9) << a;
+        for (int variant = 0; variant < 8; ++variant) {
+            if ((variant & on_plane) != variant) continue;
+            Index3 cv = c;
+            Vec3 tv = t;
+            for (int a = 0; a < 3; ++a) {
+                if (variant & (1 << a)) {
+                    cv[a] -= 1;
+                    tv[a] = std::min(1.0, tv[a] + 1.0);
+                }
+            }
+            int box = -1;
+            if (!regular_cube(l, cv, box)) continue;
             const IndexBox& b = lev.boxes[static_cast<size_t>(box)];
             const double* data = hierarchy_->box_data(l, box);
             std::array<double, 8> v;
-            for (size_t n = 0; n < 8; ++n) v[n] = data[b.flat_offset(add(c, kCornerOffset[n]))];
-            return trilinear_value(v, t);
+            for (size_t n = 0; n < 8; ++n) v[n] = data[b.flat_offset(add(cv, kCornerOffset[n]))];
+            return trilinear_value(v, tv);
         }
         double value = 0;
         if (locate_explicit(l, p, &value, false) > 0) return value;
@@ -352,6 +489,7 @@ int Mesh::containing_cells(const Vec3& p) const {
 
 CellCounts Mesh::counts() const {
     CellCounts n;
+    n.folded_cubes_split = folded_cubes_;
     for (const RegularRegion& r : regions_) {
         n.dual_hexahedra += static_cast<size_t>(r.cubes.num_cells() - union_cells(r.holes));
     }
@@ -382,7 +520,7 @@ CellCounts Mesh::counts() const {
 }
 
 double Mesh::volume() const {
-    double v = 0;
+    long double v = 0;  // many small terms: keep the sum exact to ~1e-15
     for (const RegularRegion& r : regions_) {
         const Vec3& dx = hierarchy_->level(r.level).dx;
         v +=
@@ -397,12 +535,13 @@ double Mesh::volume() const {
             for (double vv : g)
                 for (double u : g) v += 0.125 * trilinear_jacobian(cc.position, {u, vv, w}).det();
     }
-    return v;
+    return static_cast<double>(v);
 }
 
-std::array<double, 2> Mesh::jacobian_range() const {
+std::array<double, 2> Mesh::jacobian_range(bool boundary) const {
     const double s = 0.5 * std::sqrt(0.6);
-    const double g[3] = {0.5 - s, 0.5, 0.5 + s};
+    const std::vector<double> g = boundary ? std::vector<double>{0.0, 0.25, 0.5, 0.75, 1.0}
+                                           : std::vector<double>{0.5 - s, 0.5, 0.5 + s};
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     for (const ExplicitCell& c : cells_) {
         if (c.removed_at != kForever) continue;
@@ -423,7 +562,8 @@ std::array<double, 2> Mesh::jacobian_range() const {
 size_t Mesh::memory_bytes() const {
     size_t bytes = sizeof(Mesh) + regions_.capacity() * sizeof(RegularRegion) +
                    cells_.capacity() * sizeof(ExplicitCell) +
-                   vertices_.capacity() * sizeof(Vertex) + search_radius_.capacity() * sizeof(int);
+                   box_starts_.capacity() * sizeof(BoxStart) + apexes_.capacity() * sizeof(Apex) +
+                   search_radius_.capacity() * sizeof(int);
     for (const RegularRegion& r : regions_) bytes += r.holes.capacity() * sizeof(IndexBox);
     for (const auto& v : lookup_) bytes += v.capacity() * sizeof(CellKey);
     return bytes;
