@@ -1,0 +1,70 @@
+"""The sidebar panels draw (headless Blender has no UI: a recording layout checks every
+property, operator and icon they use against Blender's RNA)."""
+
+from blender_harness import data_dir, run_in_blender
+
+FRAME0 = data_dir() / "amrclaw" / "euler_3d_radial_r22" / "fort.q0000"
+
+SCRIPT = """
+import types
+ICONS = set(bpy.types.UILayout.bl_rna.functions["prop"].parameters["icon"].enum_items.keys())
+calls, problems = [], []
+
+class Layout:
+    use_property_split = False
+    use_property_decorate = False
+    def _icon(self, kw):
+        if "icon" in kw and kw["icon"] not in ICONS:
+            problems.append("icon " + kw["icon"])
+    def row(self, **kw): return Layout()
+    def column(self, **kw): return Layout()
+    def box(self): return Layout()
+    def separator(self, **kw): pass
+    def label(self, text="", **kw):
+        self._icon(kw); calls.append(("label", text))
+    def prop(self, data, name, **kw):
+        self._icon(kw); calls.append(("prop", name))
+        if name not in data.bl_rna.properties:
+            problems.append(f"no property {name} on {data}")
+    def operator(self, idname, **kw):
+        self._icon(kw); calls.append(("operator", idname))
+        mod, op = idname.split(".")
+        if not hasattr(getattr(bpy.ops, mod), op):
+            problems.append("no operator " + idname)
+    def template_color_ramp(self, data, name, **kw):
+        calls.append(("ramp", name))
+        if name not in data.bl_rna.properties:
+            problems.append("no ramp " + name)
+
+panels = [getattr(bpy.types, n) for n in dir(bpy.types) if n.startswith("VIEW3D_PT_amr")]
+ctx = bpy.context
+def draw_all():
+    drawn = []
+    for cls in panels:
+        if cls.poll(ctx):
+            cls.draw(types.SimpleNamespace(layout=Layout(), settings=cls.settings), ctx)
+            drawn.append(cls.__name__)
+    return drawn
+RESULT["before"] = draw_all()
+bpy.ops.import_scene.amr_hierarchy(filepath=ARGS["path"])
+RESULT["after"] = draw_all()
+RESULT["calls"] = calls
+RESULT["problems"] = problems
+RESULT["import_menu"] = [f.__name__ for f in bpy.types.TOPBAR_MT_file_import._dyn_ui_initialize()]
+RESULT["render_menu"] = [f.__name__ for f in bpy.types.TOPBAR_MT_render._dyn_ui_initialize()]
+"""
+
+
+def test_panels_draw_with_valid_properties_operators_and_icons():
+    r = run_in_blender(SCRIPT, args={"path": str(FRAME0)})
+    assert r["problems"] == []
+    assert r["before"] == ["VIEW3D_PT_amr_dataset"]  # only the import button then
+    assert len(r["after"]) == 5
+    drawn = {tuple(c) for c in r["calls"]}
+    for prop in ("dataset", "field", "value_min", "value_max", "value_scale", "density",
+                 "opacity", "saturation", "show_boxes", "samples_per_cell", "mapping",
+                 "order", "output_dir"):  # fmt: skip
+        assert ("prop", prop) in drawn, prop
+    assert ("ramp", "color_ramp") in drawn
+    assert ("operator", "amr.render") in drawn and ("operator", "amr.reset_range") in drawn
+    assert "menu_import" in r["import_menu"] and "menu_render" in r["render_menu"]
