@@ -46,7 +46,7 @@ def render_to_files(
     last = None
     for index, rendered in enumerate(render_job.passes(snap, control)):
         if control.cancelled:
-            break  # a pass finished after cancel may be partial: keep only complete ones
+            break  # cancelled: write nothing more
         written += write_pass(rendered.image, f"{stem}_pass{index}")
         last = rendered
         if on_pass is not None:
@@ -113,7 +113,8 @@ class AMR_OT_render(bpy.types.Operator):
 
     # --- background: synchronous, files ---
     def _run_sync(self, context: bpy.types.Context) -> set[str]:
-        out = bpy.path.abspath(self.output_dir or context.scene.amr.output_dir)
+        # "//" is the .blend's folder; an unsaved file resolves it against the cwd.
+        out = os.path.abspath(bpy.path.abspath(self.output_dir or context.scene.amr.output_dir))
         try:
             written = render_to_files(context.scene, out)
         except Exception as exc:
