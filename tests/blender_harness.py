@@ -160,6 +160,9 @@ def _child_main(argv: list[str]) -> int:
     info["install_status"] = sorted(status)
     addon = f"bl_ext.{REPO}.{ADDON_ID}"
     info["addon_enabled"] = addon in bpy.context.preferences.addons
+    # Blender itself must put the wheels' folder on sys.path (the guard only narrows).
+    site_dir = os.path.join(ext_root, ".local", "lib", py, "site-packages")
+    info["wheel_site_on_path"] = os.path.normpath(site_dir) in map(os.path.normpath, sys.path)
     result: dict = {"info": info}
     runpy.run_path(
         opts.script,

@@ -59,6 +59,7 @@ def test_zip_installs_and_enables(blender):
     assert info["install_status"] == ["FINISHED"]
     assert not any("amr" in a for a in info["addons_before"])
     assert info["addon_enabled"]
+    assert info["wheel_site_on_path"]
     assert f"bl_ext.user_default.{ADDON_ID}" in r["addons"]
     # amrstitch and its compiled core come from the wheel bundled in the zip.
     assert r["amrstitch_file"].startswith(r["ext_dir"])
