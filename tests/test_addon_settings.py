@@ -1,8 +1,10 @@
 """Dataset settings live in the .blend: they survive save and reload; box visibility."""
 
+import pytest
 from blender_harness import data_dir, run_in_blender
 
-FRAME0 = data_dir() / "amrclaw" / "euler_3d_radial_r22" / "fort.q0000"
+# Frame 3: at t = 0 density and energy are equal in this run; later they differ.
+FRAME3 = data_dir() / "amrclaw" / "euler_3d_radial_r22" / "fort.q0003"
 
 SCRIPT = """
 import importlib
@@ -34,11 +36,17 @@ RESULT["reloaded"] = {
 }
 bpy.ops.amr.reset_range()
 RESULT["reset"] = [s.value_min, s.value_max]
+s.field = "density"  # another field of the file: the range follows it
+bpy.ops.amr.reset_range()
+import amrstitch
+RESULT["density_reset"] = [s.value_min, s.value_max]
+h = amrstitch.load(ARGS["path"], field="density", max_level=1)
+RESULT["density_data"] = list(h.value_range)
 """
 
 
 def test_settings_saved_in_blend(tmp_path):
-    r = run_in_blender(SCRIPT, args={"path": str(FRAME0), "blend": str(tmp_path / "s.blend")})
+    r = run_in_blender(SCRIPT, args={"path": str(FRAME3), "blend": str(tmp_path / "s.blend")})
     imp, back = r["imported"], r["reloaded"]
     assert imp["field"] == "energy" and "density" in imp["fields"]
     assert imp["levels"] == 2  # max_level=1 loads levels 0 and 1
@@ -52,5 +60,7 @@ def test_settings_saved_in_blend(tmp_path):
     assert back["hidden"] == [False, True]
     assert [round(p, 6) for p, _ in back["ramp"]] == [0.0, 0.4, 1.0]
     assert [round(c, 6) for c in back["ramp"][1][1]] == [0.9, 0.5, 0.1, 0.5]
-    assert back["path"] == str(FRAME0.resolve())
+    assert back["path"] == str(FRAME3.resolve())
     assert r["reset"] == imp["data"]
+    assert r["density_reset"] == pytest.approx(r["density_data"], rel=1e-6)
+    assert r["density_reset"] != pytest.approx(imp["data"], rel=1e-3)
