@@ -97,7 +97,7 @@ class IMPORT_SCENE_OT_amr_hierarchy(bpy.types.Operator, ImportHelper):
     )
 
     def execute(self, context: bpy.types.Context) -> set[str]:
-        path = dataset.normalise_path(self.filepath)
+        path = dataset.normalise_path(bpy.path.abspath(self.filepath))  # "//" = .blend dir
         max_level = None if self.max_level < 0 else self.max_level
         try:
             hierarchy = dataset.hierarchy(path, self.field or None, max_level)
