@@ -185,8 +185,9 @@ RESULT["cancelled"] = control.cancelled
 )
 
 
-def test_background_render_writes_every_pass_and_cancel_leaves_no_partial(tmp_path):
-    r = run_in_blender(FILES, args={"tmp": str(tmp_path), "path": str(FRAME0)})
+@pytest.mark.parametrize("blender", ["5.2", "4.5"])
+def test_background_render_writes_every_pass_and_cancel_leaves_no_partial(tmp_path, blender):
+    r = run_in_blender(FILES, blender=blender, args={"tmp": str(tmp_path), "path": str(FRAME0)})
     assert r["status"] == ["FINISHED"]
     assert r["image"] == [[64, 48], True]
     name, out = r["name"], tmp_path / "out"
