@@ -71,7 +71,10 @@ def _show_in_image_editor(context: bpy.types.Context, img: bpy.types.Image) -> N
     """Show the image in an open Image Editor, or open one as F12 does."""
     areas = _image_editors(context)
     if not areas:
-        bpy.ops.render.view_show("INVOKE_DEFAULT")  # a render window with an Image Editor
+        try:
+            bpy.ops.render.view_show("INVOKE_DEFAULT")  # a render window, as F12 opens
+        except RuntimeError:
+            return  # no window to open one in: the image is still in bpy.data.images
         areas = _image_editors(context)
     for area in areas[:1]:
         area.spaces.active.image = img
@@ -144,8 +147,13 @@ class AMR_OT_render(bpy.types.Operator):
             return {"RUNNING_MODAL"}
         if event.type != "TIMER":
             return {"PASS_THROUGH"}  # the interface stays live while the core works
-        for rendered in worker.poll():
-            _show_in_image_editor(context, show_pass(worker.snap.name, rendered.image))
+        try:
+            for rendered in worker.poll():
+                _show_in_image_editor(context, show_pass(worker.snap.name, rendered.image))
+        except Exception as exc:  # never leave the operator (and its timer) running
+            worker.cancel()
+            worker.error = f"{exc}"
+            worker.wait()
         context.window_manager.progress_update(worker.progress)
         return self._finish(context) if worker.finished else {"RUNNING_MODAL"}
 

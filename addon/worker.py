@@ -51,6 +51,11 @@ class RenderWorker:
         self._progress = max(self._progress, done / self.num_passes)
         return self._progress
 
+    def wait(self) -> None:
+        """Block until the worker has stopped (after cancel: the current tile)."""
+        self._thread.join()
+        self.poll()
+
     def poll(self) -> list:
         """The passes finished since the last call (never blocks); sets `finished`."""
         ready = []
@@ -63,7 +68,8 @@ class RenderWorker:
                 self.passes_done += 1
                 ready.append(payload)
             else:
-                self.error = payload if kind == "error" else None
+                if kind == "error":
+                    self.error = payload
                 self.finished = True
                 self._thread.join()
                 return ready
