@@ -5,8 +5,9 @@ from collections.abc import Callable
 
 import bpy
 import numpy as np
-from amrstitch.cli import file_stem, write_pass
 from bpy.props import StringProperty
+
+from amrstitch.cli import file_stem, write_pass
 
 from . import render_job
 from .worker import RenderWorker

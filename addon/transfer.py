@@ -7,6 +7,7 @@ saved with the .blend (the dataset's settings point at it, which keeps it alive)
 
 import bpy
 import numpy as np
+
 from amrstitch.cli import DEFAULT_STOPS as DEFAULT_RAMP  # shared with the batch CLI
 
 

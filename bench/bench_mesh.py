@@ -21,6 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
 import amrstitch  # noqa: E402
+
 import generated  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

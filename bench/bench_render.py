@@ -31,8 +31,9 @@ import statistics
 import time
 from pathlib import Path
 
-import amrstitch
 import numpy as np
+
+import amrstitch
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = [ROOT.parent / "shared" / "data", Path("/work/shared/data")]

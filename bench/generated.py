@@ -3,8 +3,9 @@ produces, clustered into small boxes the way AMR codes tag and cluster cells."""
 
 from __future__ import annotations
 
-import amrstitch
 import numpy as np
+
+import amrstitch
 
 
 def shell_boxes(n0: int, levels: int, block: int = 4, radius: float = 0.3, width: float = 0.08):

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-import amrstitch
 import numpy as np
+
+import amrstitch
 
 Field = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 

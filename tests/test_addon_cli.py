@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import OpenImageIO as oiio
+
 from blender_harness import ROOT, data_dir, run_in_blender
 
 FRAME0 = data_dir() / "amrclaw" / "euler_3d_radial_r22" / "fort.q0000"

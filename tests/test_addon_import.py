@@ -4,6 +4,7 @@ import hashlib
 from pathlib import Path
 
 import pytest
+
 from blender_harness import data_dir, run_in_blender
 
 DATA = data_dir()

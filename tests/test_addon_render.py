@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 import OpenImageIO as oiio
 import pytest
+
 from blender_harness import data_dir, run_in_blender
 
 FRAME0 = data_dir() / "amrclaw" / "euler_3d_radial_r22" / "fort.q0000"

@@ -1,6 +1,7 @@
 """Dataset settings live in the .blend: they survive save and reload; box visibility."""
 
 import pytest
+
 from blender_harness import data_dir, run_in_blender
 
 # Frame 3: at t = 0 density and energy are equal in this run; later they differ.

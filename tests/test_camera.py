@@ -2,9 +2,10 @@
 
 import math
 
-import amrstitch
 import numpy as np
 import pytest
+
+import amrstitch
 
 
 def test_look_at_projects_known_points():

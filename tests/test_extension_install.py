@@ -3,6 +3,7 @@
 import zipfile
 
 import pytest
+
 from blender_harness import ADDON_ID, extension_zip, run_in_blender
 
 CHECK = """

@@ -2,9 +2,10 @@
 HierarchyError that names the source, the level and the box; and files that break
 the rules are rejected with the file's name."""
 
-import amrstitch
 import numpy as np
 import pytest
+
+import amrstitch
 from amrstitch import Hierarchy, HierarchyError
 
 

@@ -1,8 +1,10 @@
 """The four invariants of DESIGN.md section 4 on generated hierarchies."""
 
-import amrstitch
 import numpy as np
 import pytest
+
+import amrstitch
+
 from amr_cases import CASES, case, dual_domain, linear_field, smooth_field
 
 

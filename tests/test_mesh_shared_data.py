@@ -1,8 +1,10 @@
 """The mesh invariants on real simulation output (AMRClaw and AMReX plotfiles)."""
 
-import amrstitch
 import numpy as np
 import pytest
+
+import amrstitch
+
 from amr_cases import dual_domain, linear_field
 from test_readers_data import AMREX, CLAW
 

@@ -3,11 +3,13 @@ them by the test (the shared data has ASCII output only)."""
 
 import shutil
 
-import amrstitch
 import numpy as np
 import pytest
+
+import amrstitch
 from amrstitch import HierarchyError
 from amrstitch.io.amrclaw import EULER_NAMES, read_amrclaw_grids, write_amrclaw
+
 from test_readers_data import CLAW
 
 LABELS = ["grid_number", "AMR_level", "mx", "my", "mz", "xlow", "ylow", "zlow", "dx", "dy", "dz"]

@@ -9,9 +9,10 @@ import time
 import tracemalloc
 import zipfile
 
-import amrstitch
 import numpy as np
 import pytest
+
+import amrstitch
 from amrstitch import HierarchyError
 from amrstitch.io.amrclaw import ClawGrid, write_amrclaw
 

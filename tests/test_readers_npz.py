@@ -2,11 +2,13 @@
 
 import shutil
 
-import amrstitch
 import numpy as np
 import pytest
+
+import amrstitch
 from amrstitch import HierarchyError
 from amrstitch.io import detect_format
+
 from test_readers_data import AMREX, CLAW
 
 

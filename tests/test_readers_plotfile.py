@@ -4,12 +4,14 @@ import re
 import shutil
 from pathlib import Path
 
-import amrstitch
 import numpy as np
 import pytest
 import yt
+
+import amrstitch
 from amrstitch import HierarchyError
 from amrstitch.io.plotfile import read_header
+
 from test_readers_data import DATA
 
 PLOTFILES = {

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import amrstitch
 import numpy as np
+
+import amrstitch
 
 
 def two_level(rng=None, value=None, ratio=2, origin=(0.0, 0.0, 0.0), dx0=1.0):

@@ -2,10 +2,11 @@
 
 from pathlib import Path
 
-import amrstitch
 import numpy as np
 import pytest
 from test_render_cases import dual_box
+
+import amrstitch
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
 if not DATA.exists():

@@ -1,10 +1,11 @@
 """Stability at the extremes: opacity 0 and 1, huge and tiny cells, huge value ranges,
 NaN data, camera inside the volume, grazing rays, analytic slabs."""
 
-import amrstitch
 import numpy as np
 import pytest
 from test_render_cases import constant_tf, dual_box, ramp_tf, two_level
+
+import amrstitch
 
 
 def view(h, size=24, inside=False):

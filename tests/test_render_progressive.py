@@ -2,9 +2,10 @@
 
 import threading
 
-import amrstitch
 import numpy as np
 from test_render_cases import dual_box, ramp_tf, three_level
+
+import amrstitch
 
 
 def setup(size=32):

@@ -1,10 +1,12 @@
 """Accuracy knobs: samples per cell converge to the reference; linear versus exact
 parameter mapping inside stitch cells."""
 
-import amr_cases
-import amrstitch
 import numpy as np
 from test_render_cases import dual_box, ramp_tf
+
+import amrstitch
+
+import amr_cases
 
 
 def setup():

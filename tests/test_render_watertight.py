@@ -2,8 +2,6 @@
 transparency exp(-tau L) with L the chord through the level-0 dual box, so any crack or
 overlap anywhere along a ray would show."""
 
-import amr_cases
-import amrstitch
 import numpy as np
 import pytest
 from test_render_cases import (
@@ -15,6 +13,10 @@ from test_render_cases import (
     three_level,
     two_level,
 )
+
+import amrstitch
+
+import amr_cases
 
 A = 0.3  # slab opacity per world unit
 

@@ -2,9 +2,10 @@
 
 import colorsys
 
-import amrstitch
 import numpy as np
 import pytest
+
+import amrstitch
 
 RGBA = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.5], [0.0, 0.0, 1.0, 1.0]])
 

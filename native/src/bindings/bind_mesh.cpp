@@ -1,30 +1,17 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
-#include <thread>
+#include <algorithm>
 #include <vector>
 
 #include "bindings/bindings.h"
 #include "core/mesh.h"
+#include "core/thread_pool.h"
 
 namespace py = pybind11;
 
 namespace amrstitch::bindings {
 namespace {
-
-// Runs fn(i) for i in [0, n) on all cores; fn must be thread-safe.
-template <typename Fn>
-void parallel_points(size_t n, Fn fn) {
-    const size_t threads =
-        std::max<size_t>(1, std::min<size_t>(std::thread::hardware_concurrency(), n / 256 + 1));
-    std::vector<std::thread> pool;
-    for (size_t t = 0; t < threads; ++t) {
-        pool.emplace_back([=, &fn] {
-            for (size_t i = t * n / threads; i < (t + 1) * n / threads; ++i) fn(i);
-        });
-    }
-    for (auto& th : pool) th.join();
-}
 
 using PointArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
@@ -38,7 +25,13 @@ py::array_t<T> map_points(const PointArray& pts, Fn fn) {
     T* o = out.mutable_data();
     {
         py::gil_scoped_release release;
-        parallel_points(n, [&](size_t i) { o[i] = fn({in[3 * i], in[3 * i + 1], in[3 * i + 2]}); });
+        // Chunks of points, so the work per scheduled item outweighs the scheduling.
+        constexpr size_t kChunk = 512;
+        parallel_for((n + kChunk - 1) / kChunk, 0, [&](size_t chunk, int) {
+            for (size_t i = chunk * kChunk; i < std::min(n, (chunk + 1) * kChunk); ++i) {
+                o[i] = fn({in[3 * i], in[3 * i + 1], in[3 * i + 2]});
+            }
+        });
     }
     return out;
 }

@@ -18,6 +18,13 @@
 // of pass k (levels 0..k rendered) when l <= k < removed_at. removed_at is l + 1 for a
 // cube with a corner covered by level l + 1 (it is replaced when that level arrives),
 // and kForever otherwise. The complete mesh is the cells with removed_at == kForever.
+//
+// What the renderer relies on (keep it true):
+//  - vertex positions are exactly Hierarchy::cell_centre(level, index), the expression
+//    used for every lattice plane, so shared planes give bit-identical ray parameters;
+//  - holes of a region are disjoint, and the finer cells fill exactly their union;
+//  - a DualHex cell is the lattice box cube_of(cell) .. cube_of(cell) + 1 of its level;
+//  - two cells sharing a face list the same vertex ids on it.
 #pragma once
 
 #include <array>
