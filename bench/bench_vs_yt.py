@@ -1,0 +1,230 @@
+"""amrstitch against yt 4.4 volume rendering, in one process on the same data (issue 5).
+
+Speed: the shared AMRClaw frame 3 (given to yt as a plotfile written by
+amrstitch.write_plotfile, since yt has no AMRClaw 3D reader) and the two shared AMReX
+plotfiles (yt reads the original folders). Same hierarchy, orthographic camera, transfer
+function, image size and thread count for both; yt with and without ghost zones. Also the
+level-0 pass of amrstitch's progressive render against its complete image.
+
+Accuracy: a generated three-level hierarchy (bench/generated.py shell, 48^3 base) holding
+an analytic field; both renderers get the same cell-centred values (yt through a
+plotfile), and the ground truth integrates the analytic field itself (common.truth_image).
+
+    PYTHONPATH=native/python .venv/bin/python bench/bench_vs_yt.py [--quick] [--threads 2]
+
+Timings are medians of interleaved runs (the machine is shared); one-time setup (our
+Mesh, yt's bricks and vertex-centred data) is timed separately from rendering.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+import amrstitch  # noqa: E402
+import common  # noqa: E402
+import generated  # noqa: E402
+import numpy as np  # noqa: E402
+from amrstitch._core import Renderer  # noqa: E402
+
+
+def amrstitch_timers(mesh, view, tf, threads: int) -> dict:
+    cam = view.camera()
+
+    def full():
+        return amrstitch.render_image(mesh, cam, tf, threads=threads)
+
+    def level0():
+        return next(iter(amrstitch.render(mesh, cam, tf, threads=threads)))
+
+    r = Renderer(mesh, cam, tf, threads=threads)
+    last = r.num_passes - 1
+
+    def last_pass():
+        return r.render_pass(last)
+
+    return {"ours full": full, "ours level-0 pass": level0, "ours last pass only": last_pass}
+
+
+def speed(threads: int, runs: int, size: int, tmp: Path) -> list[dict]:
+    rows = []
+    for name, (path, field) in common.SHARED.items():
+        h = amrstitch.load(path, field)
+        plotfile = path
+        if name == "amrclaw_frame3":
+            plotfile = amrstitch.write_plotfile(h, tmp / "amrclaw_frame3")
+        view = common.oblique_view(h, size, size)
+        tf = common.tf_for(h)
+        t = time.perf_counter()
+        mesh = amrstitch.Mesh(h)
+        mesh_s = time.perf_counter() - t
+        fns = amrstitch_timers(mesh, view, tf, threads)
+        setup = {"ours Mesh": mesh_s}
+        for ghost in (False, True):
+            key = "yt ghost" if ghost else "yt no-ghost"
+            yv = common.YtView(plotfile, field, view, tf, ghost, threads)
+            t = time.perf_counter()
+            yv.build()
+            setup[key + " setup"] = time.perf_counter() - t
+            fns[key] = yv.render_raw
+        for fn in fns.values():  # warm-up (first calls allocate, page in)
+            fn()
+        med = common.interleaved_medians(fns, runs)
+        passes = [
+            p.stats["seconds"]
+            for p in amrstitch.render(mesh, view.camera(), tf, threads=threads)
+        ]
+        rows.append(dict(case=name, cells=h.num_cells, levels=h.num_levels, **med, **setup,
+                         pass_seconds=passes))  # fmt: skip
+    return rows
+
+
+def print_speed(rows: list[dict], threads: int, runs: int, size: int) -> None:
+    print(f"\n== speed: {size}x{size}, threads={threads}, median of {runs} interleaved runs ==")
+    for r in rows:
+        print(f"\n{r['case']}: {r['cells']} cells, {r['levels']} levels")
+        for k in ("ours full", "ours level-0 pass", "ours last pass only", "yt no-ghost",
+                  "yt ghost"):  # fmt: skip
+            print(f"  {k:<22} {r[k] * 1e3:9.1f} ms")
+        print(f"  per-pass seconds (stats): {[round(s * 1e3, 1) for s in r['pass_seconds']]} ms")
+        print(f"  setup: ours Mesh {r['ours Mesh'] * 1e3:.1f} ms, yt no-ghost "
+              f"{r['yt no-ghost setup'] * 1e3:.1f} ms, yt ghost "
+              f"{r['yt ghost setup'] * 1e3:.1f} ms")  # fmt: skip
+        print(f"  ratio yt no-ghost / ours full : {r['yt no-ghost'] / r['ours full']:7.1f}x")
+        print(f"  ratio yt ghost    / ours full : {r['yt ghost'] / r['ours full']:7.1f}x")
+        print(f"  ratio incl. setup (yt ghost)  : "
+              f"{(r['yt ghost'] + r['yt ghost setup']) / (r['ours full'] + r['ours Mesh']):7.1f}x")  # fmt: skip
+        print(f"  ours full / level-0 pass      : "
+              f"{r['ours full'] / r['ours level-0 pass']:7.1f}x")  # fmt: skip
+
+
+def accuracy(threads: int, runs: int, size: int, tmp: Path) -> dict:
+    h = generated.shell_hierarchy(48, 3)
+    field = generated.blast_field
+    plotfile = amrstitch.write_plotfile(h, tmp / "shell")
+    view = common.oblique_view(h, size, size)
+    tf = common.tf_for(h)
+    box = common.bounding_box(h)
+    truth = common.truth_image(field, box, view, tf, n=1024)
+    small = view.resized(64, 64)
+    conv = common.errors(
+        common.truth_image(field, box, small, tf, n=1024),
+        common.truth_image(field, box, small, tf, n=2048),
+    )
+    mesh = amrstitch.Mesh(h)
+    cam = view.camera()
+    ref = amrstitch.render_image(mesh, cam, tf, quality="reference", threads=threads).image
+    fns = {
+        "ours default (spc 2, linear)": lambda: amrstitch.render_image(
+            mesh, cam, tf, threads=threads
+        ),
+        "ours reference (spc 64, exact)": lambda: amrstitch.render_image(
+            mesh, cam, tf, quality="reference", threads=threads
+        ),
+    }
+    images = {k: fn().image for k, fn in fns.items()}
+    yts = {}
+    for ghost, ns in itertools.product((False, True), (10, 80)):
+        key = f"yt {'ghost' if ghost else 'no-ghost'} (num_samples {ns})"
+        yv = common.YtView(plotfile, h.field, view, tf, ghost, threads, num_samples=ns)
+        yv.build()
+        yts[key] = yv
+        fns[key] = yv.render_raw
+        images[key] = yv.render()
+    med = common.interleaved_medians(fns, runs)
+    res = {}
+    for k, im in images.items():
+        res[k] = dict(
+            seconds=med[k],
+            truth=common.errors(im, truth),
+            vs_ours_ref=common.errors(im, ref),
+        )
+    # Each renderer against its own converged result (yt: 80 samples per cell).
+    for ghost in ("no-ghost", "ghost"):
+        res[f"yt {ghost} (num_samples 10)"]["vs_own_converged"] = common.errors(
+            images[f"yt {ghost} (num_samples 10)"], images[f"yt {ghost} (num_samples 80)"]
+        )
+    res["ours default (spc 2, linear)"]["vs_own_converged"] = common.errors(
+        images["ours default (spc 2, linear)"], ref
+    )
+    return dict(results=res, truth_convergence=conv, alpha_max=float(truth[..., 3].max()),
+                cells=h.num_cells, boxes=[h.num_boxes(lv) for lv in range(h.num_levels)])  # fmt: skip
+
+
+def print_accuracy(acc: dict, threads: int, runs: int, size: int) -> None:
+    print(f"\n== accuracy: generated shell, {acc['cells']} cells, boxes per level "
+          f"{acc['boxes']}, {size}x{size}, threads={threads} ==")  # fmt: skip
+    rmse, mx = acc["truth_convergence"]
+    print(f"truth: n=1024 vs n=2048 samples per ray at 64x64: RMSE {rmse:.1e}, max {mx:.1e};"
+          f" max alpha in the image {acc['alpha_max']:.3f}")  # fmt: skip
+    print(f"{'renderer':<34} {'ms':>8} {'RMSE truth':>11} {'max truth':>10} "
+          f"{'RMSE vs ref':>12} {'vs own conv':>12}")  # fmt: skip
+    res = acc["results"]
+    for k, r in res.items():
+        own = r.get("vs_own_converged")
+        own_s = f"{own[0]:.2e}" if own else ""
+        print(f"{k:<34} {r['seconds'] * 1e3:8.1f} {r['truth'][0]:11.2e} {r['truth'][1]:10.2e} "
+              f"{r['vs_ours_ref'][0]:12.2e} {own_s:>12}")  # fmt: skip
+    ours = res["ours default (spc 2, linear)"]
+    for ghost in ("no-ghost", "ghost"):
+        y = res[f"yt {ghost} (num_samples 10)"]
+        print(f"yt {ghost} (10) / ours default: time {y['seconds'] / ours['seconds']:.1f}x, "
+              f"truth RMSE {y['truth'][0] / ours['truth'][0]:.2f}x")  # fmt: skip
+
+
+def check_orientation() -> None:
+    """Rank all flips/transposes of yt's raw image against ours on an off-centre blob."""
+
+    def blob(x, y, z):
+        return 1.0 + 4 * np.exp(-((x - 0.7) ** 2 + 4 * (y - 0.35) ** 2 + (z - 0.6) ** 2) / 0.02)
+
+    c = (np.arange(24) + 0.5) / 24
+    v = blob(*np.meshgrid(c, c, c, indexing="ij"))
+    h = amrstitch.Hierarchy.from_arrays((0, 0, 0), 1 / 24, [], [(0, (0, 0, 0), (23,) * 3, v)])
+    with tempfile.TemporaryDirectory() as d:
+        p = amrstitch.write_plotfile(h, Path(d) / "blob")
+        view = common.oblique_view(h, 64, 48)
+        tf = common.tf_for(h)
+        ours = amrstitch.render_image(amrstitch.Mesh(h), view.camera(), tf).image
+        raw = common.YtView(p, h.field, view, tf, False, 1).render_raw()
+    ranking = []
+    for r in range(4):
+        for ops in itertools.permutations(("transpose", "flip_rows", "flip_cols"), r):
+            im = common.to_our_layout(raw, ops)
+            if im.shape == ours.shape:
+                ranking.append((common.errors(im, ours)[0], ops))
+    for e, ops in sorted(ranking)[:4]:
+        print(f"RMSE {e:.2e}  {ops}")
+    print("in use:", common.ORIENTATION)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true", help="128x128, 3 runs")
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--runs", type=int, default=None)
+    ap.add_argument("--size", type=int, default=None)
+    ap.add_argument("--check-orientation", action="store_true")
+    args = ap.parse_args()
+    if args.check_orientation:
+        check_orientation()
+        return
+    size = args.size or (128 if args.quick else 512)
+    runs = args.runs or (3 if args.quick else 5)
+    print(f"threads={args.threads} (amrstitch threads=, yt VolumeSource.num_threads=; "
+          f"cores on this machine: {os.cpu_count()})")  # fmt: skip
+    with tempfile.TemporaryDirectory() as d:
+        rows = speed(args.threads, runs, size, Path(d))
+        print_speed(rows, args.threads, runs, size)
+        acc = accuracy(args.threads, runs, size, Path(d))
+        print_accuracy(acc, args.threads, runs, size)
+
+
+if __name__ == "__main__":
+    main()
