@@ -77,11 +77,18 @@ def speed(threads: int, runs: int, size: int, tmp: Path) -> list[dict]:
             fn()
         med = common.interleaved_medians(fns, runs)
         passes = [
-            p.stats["seconds"]
-            for p in amrstitch.render(mesh, view.camera(), tf, threads=threads)
+            p.stats["seconds"] for p in amrstitch.render(mesh, view.camera(), tf, threads=threads)
         ]
-        rows.append(dict(case=name, cells=h.num_cells, levels=h.num_levels, **med, **setup,
-                         pass_seconds=passes))  # fmt: skip
+        rows.append(
+            dict(
+                case=name,
+                cells=h.num_cells,
+                levels=h.num_levels,
+                **med,
+                **setup,
+                pass_seconds=passes,
+            )
+        )
     return rows
 
 
@@ -89,19 +96,27 @@ def print_speed(rows: list[dict], threads: int, runs: int, size: int) -> None:
     print(f"\n== speed: {size}x{size}, threads={threads}, median of {runs} interleaved runs ==")
     for r in rows:
         print(f"\n{r['case']}: {r['cells']} cells, {r['levels']} levels")
-        for k in ("ours full", "ours level-0 pass", "ours last pass only", "yt no-ghost",
-                  "yt ghost"):  # fmt: skip
+        for k in (
+            "ours full",
+            "ours level-0 pass",
+            "ours last pass only",
+            "yt no-ghost",
+            "yt ghost",
+        ):
             print(f"  {k:<22} {r[k] * 1e3:9.1f} ms")
         print(f"  per-pass seconds (stats): {[round(s * 1e3, 1) for s in r['pass_seconds']]} ms")
-        print(f"  setup: ours Mesh {r['ours Mesh'] * 1e3:.1f} ms, yt no-ghost "
-              f"{r['yt no-ghost setup'] * 1e3:.1f} ms, yt ghost "
-              f"{r['yt ghost setup'] * 1e3:.1f} ms")  # fmt: skip
+        print(
+            f"  setup: ours Mesh {r['ours Mesh'] * 1e3:.1f} ms, yt no-ghost "
+            f"{r['yt no-ghost setup'] * 1e3:.1f} ms, yt ghost "
+            f"{r['yt ghost setup'] * 1e3:.1f} ms"
+        )
         print(f"  ratio yt no-ghost / ours full : {r['yt no-ghost'] / r['ours full']:7.1f}x")
         print(f"  ratio yt ghost    / ours full : {r['yt ghost'] / r['ours full']:7.1f}x")
-        print(f"  ratio incl. setup (yt ghost)  : "
-              f"{(r['yt ghost'] + r['yt ghost setup']) / (r['ours full'] + r['ours Mesh']):7.1f}x")  # fmt: skip
-        print(f"  ours full / level-0 pass      : "
-              f"{r['ours full'] / r['ours level-0 pass']:7.1f}x")  # fmt: skip
+        print(
+            f"  ratio incl. setup (yt ghost)  : "
+            f"{(r['yt ghost'] + r['yt ghost setup']) / (r['ours full'] + r['ours Mesh']):7.1f}x"
+        )
+        print(f"  ours full / level-0 pass      : {r['ours full'] / r['ours level-0 pass']:7.1f}x")
 
 
 def accuracy(threads: int, runs: int, size: int, tmp: Path) -> dict:
@@ -153,29 +168,44 @@ def accuracy(threads: int, runs: int, size: int, tmp: Path) -> dict:
     res["ours default (spc 2, linear)"]["vs_own_converged"] = common.errors(
         images["ours default (spc 2, linear)"], ref
     )
-    return dict(results=res, truth_convergence=conv, alpha_max=float(truth[..., 3].max()),
-                cells=h.num_cells, boxes=[h.num_boxes(lv) for lv in range(h.num_levels)])  # fmt: skip
+    return dict(
+        results=res,
+        truth_convergence=conv,
+        alpha_max=float(truth[..., 3].max()),
+        cells=h.num_cells,
+        boxes=[h.num_boxes(lv) for lv in range(h.num_levels)],
+    )
 
 
 def print_accuracy(acc: dict, threads: int, runs: int, size: int) -> None:
-    print(f"\n== accuracy: generated shell, {acc['cells']} cells, boxes per level "
-          f"{acc['boxes']}, {size}x{size}, threads={threads} ==")  # fmt: skip
+    print(
+        f"\n== accuracy: generated shell, {acc['cells']} cells, boxes per level "
+        f"{acc['boxes']}, {size}x{size}, threads={threads} =="
+    )
     rmse, mx = acc["truth_convergence"]
-    print(f"truth: n=1024 vs n=2048 samples per ray at 64x64: RMSE {rmse:.1e}, max {mx:.1e};"
-          f" max alpha in the image {acc['alpha_max']:.3f}")  # fmt: skip
-    print(f"{'renderer':<34} {'ms':>8} {'RMSE truth':>11} {'max truth':>10} "
-          f"{'RMSE vs ref':>12} {'vs own conv':>12}")  # fmt: skip
+    print(
+        f"truth: n=1024 vs n=2048 samples per ray at 64x64: RMSE {rmse:.1e}, max {mx:.1e};"
+        f" max alpha in the image {acc['alpha_max']:.3f}"
+    )
+    print(
+        f"{'renderer':<34} {'ms':>8} {'RMSE truth':>11} {'max truth':>10} "
+        f"{'RMSE vs ref':>12} {'vs own conv':>12}"
+    )
     res = acc["results"]
     for k, r in res.items():
         own = r.get("vs_own_converged")
         own_s = f"{own[0]:.2e}" if own else ""
-        print(f"{k:<34} {r['seconds'] * 1e3:8.1f} {r['truth'][0]:11.2e} {r['truth'][1]:10.2e} "
-              f"{r['vs_ours_ref'][0]:12.2e} {own_s:>12}")  # fmt: skip
+        print(
+            f"{k:<34} {r['seconds'] * 1e3:8.1f} {r['truth'][0]:11.2e} {r['truth'][1]:10.2e} "
+            f"{r['vs_ours_ref'][0]:12.2e} {own_s:>12}"
+        )
     ours = res["ours default (spc 2, linear)"]
     for ghost in ("no-ghost", "ghost"):
         y = res[f"yt {ghost} (num_samples 10)"]
-        print(f"yt {ghost} (10) / ours default: time {y['seconds'] / ours['seconds']:.1f}x, "
-              f"truth RMSE {y['truth'][0] / ours['truth'][0]:.2f}x")  # fmt: skip
+        print(
+            f"yt {ghost} (10) / ours default: time {y['seconds'] / ours['seconds']:.1f}x, "
+            f"truth RMSE {y['truth'][0] / ours['truth'][0]:.2f}x"
+        )
 
 
 def check_orientation() -> None:
@@ -217,8 +247,10 @@ def main() -> None:
         return
     size = args.size or (128 if args.quick else 512)
     runs = args.runs or (3 if args.quick else 5)
-    print(f"threads={args.threads} (amrstitch threads=, yt VolumeSource.num_threads=; "
-          f"cores on this machine: {os.cpu_count()})")  # fmt: skip
+    print(
+        f"threads={args.threads} (amrstitch threads=, yt VolumeSource.num_threads=; "
+        f"cores on this machine: {os.cpu_count()})"
+    )
     with tempfile.TemporaryDirectory() as d:
         rows = speed(args.threads, runs, size, Path(d))
         print_speed(rows, args.threads, runs, size)

@@ -55,9 +55,13 @@ class View:
 
     def camera(self) -> amrstitch.Camera:
         return amrstitch.Camera.orthographic(
-            list(self.eye), list(self.target), list(self.up), self.height, self.width_px,
+            list(self.eye),
+            list(self.target),
+            list(self.up),
+            self.height,
+            self.width_px,
             self.height_px,
-        )  # fmt: skip
+        )
 
     def resized(self, w: int, h: int) -> View:
         return View(self.eye, self.target, self.up, self.height, w, h, self.depth)
