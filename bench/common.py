@@ -179,19 +179,23 @@ def errors(img: np.ndarray, ref: np.ndarray) -> tuple[float, float]:
 
 
 # ------------------------------------------------------------------------ timing
-def interleaved_medians(fns: dict[str, Callable], runs: int) -> dict[str, float]:
-    """Median seconds of each callable, the callables run round-robin `runs` times so
-    that load from other jobs on the machine hits all of them alike."""
-    times: dict[str, list[float]] = {k: [] for k in fns}
+def interleaved_times(fns: dict, runs: int) -> dict[object, list[float]]:
+    """Seconds of each callable over `runs` rounds, the callables run round-robin so that
+    load from other jobs on the (shared) machine hits all of them alike."""
+    times: dict = {k: [] for k in fns}
     for _ in range(runs):
         for k, fn in fns.items():
             t = time.perf_counter()
             fn()
             times[k].append(time.perf_counter() - t)
-    return {k: statistics.median(v) for k, v in times.items()}
+    return times
 
 
-# ---------------------------------------------------------------------------- yt
+def interleaved_medians(fns: dict, runs: int) -> dict:
+    """Median seconds of each callable (see interleaved_times)."""
+    return {k: statistics.median(v) for k, v in interleaved_times(fns, runs).items()}
+
+
 def yt_transfer_function(tf: amrstitch.TransferFunction, depth: float, nbins: int = 4096):
     """yt's ColorTransferFunction equivalent to `tf`, with grey_opacity=True.
 

@@ -54,6 +54,7 @@ FIELDS = [
     "threads",
     "runs",
     "median_s",
+    "min_s",
     "rmse_ref",
     "max_ref",
     "rmse_truth",
@@ -130,7 +131,7 @@ def progressive(mesh, view, tf, threads, runs):
             else [a + [t] for a, t in zip(times, ts, strict=True)]
         )
         images = ims
-    return [statistics.median(t) for t in times], images
+    return [statistics.median(t) for t in times], [min(t) for t in times], images
 
 
 def run_case(name, h, field, threads, runs, main_size, sizes, quick, tmp, yt_samples):
@@ -164,14 +165,17 @@ def run_case(name, h, field, threads, runs, main_size, sizes, quick, tmp, yt_sam
     settings.append(ref_setting)
     for st in settings:
         st.image = st.fn()  # warm-up; keeps the image
-    med = common.interleaved_medians({id(st): st.fn for st in settings}, runs)
-    pt, pims = progressive(mesh, view, tf, threads, runs)
+    raw = common.interleaved_times({id(st): st.fn for st in settings}, runs)
+    med = {k: statistics.median(v) for k, v in raw.items()}
+    low = {k: min(v) for k, v in raw.items()}
+    pt, pmin, pims = progressive(mesh, view, tf, threads, runs)
     for k, (t, im) in enumerate(zip(pt, pims, strict=True)):
         st = Setting(
             "progressive pass (time to pass)", f"pass {k}", None, main_size, max_level=k, **DEFAULT
         )
         st.image = im
         med[id(st)] = t
+        low[id(st)] = pmin[k]
         settings.append(st)
     rows = []
     for st in settings:
@@ -183,6 +187,7 @@ def run_case(name, h, field, threads, runs, main_size, sizes, quick, tmp, yt_sam
             threads=threads,
             runs=runs,
             median_s=med[id(st)],
+            min_s=low[id(st)],
             renderer="yt" if st.knob.startswith("yt") else "amrstitch",
         )
         row.update(
@@ -220,7 +225,7 @@ def pareto(rows, key):
 
 
 def plot(rows, case, key, path, title):
-    rs = [r for r in rows if r["case"] == case and r[key] != ""]
+    rs = [r for r in rows if r["case"] == case and r.get(f"rmse_{key}", "") != ""]
     main = max(int(r["size"]) for r in rs if r["knob"].startswith("samples"))
     fig, axes = plt.subplots(1, 2, figsize=(13, 5.2))
     markers = "osD^v<>ph*"
