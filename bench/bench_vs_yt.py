@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -75,7 +76,9 @@ def speed(threads: int, runs: int, size: int, tmp: Path) -> list[dict]:
             fns[key] = yv.render_raw
         for fn in fns.values():  # warm-up (first calls allocate, page in)
             fn()
-        med = common.interleaved_medians(fns, runs)
+        raw = common.interleaved_times(fns, runs)
+        med = {k: statistics.median(v) for k, v in raw.items()}
+        low = {k + " min": min(v) for k, v in raw.items()}
         passes = [
             p.stats["seconds"] for p in amrstitch.render(mesh, view.camera(), tf, threads=threads)
         ]
@@ -85,6 +88,7 @@ def speed(threads: int, runs: int, size: int, tmp: Path) -> list[dict]:
                 cells=h.num_cells,
                 levels=h.num_levels,
                 **med,
+                **low,
                 **setup,
                 pass_seconds=passes,
             )
@@ -103,20 +107,26 @@ def print_speed(rows: list[dict], threads: int, runs: int, size: int) -> None:
             "yt no-ghost",
             "yt ghost",
         ):
-            print(f"  {k:<22} {r[k] * 1e3:9.1f} ms")
+            print(f"  {k:<22} {r[k] * 1e3:9.1f} ms  (min {r[k + ' min'] * 1e3:9.1f} ms)")
         print(f"  per-pass seconds (stats): {[round(s * 1e3, 1) for s in r['pass_seconds']]} ms")
         print(
             f"  setup: ours Mesh {r['ours Mesh'] * 1e3:.1f} ms, yt no-ghost "
             f"{r['yt no-ghost setup'] * 1e3:.1f} ms, yt ghost "
             f"{r['yt ghost setup'] * 1e3:.1f} ms"
         )
-        print(f"  ratio yt no-ghost / ours full : {r['yt no-ghost'] / r['ours full']:7.1f}x")
-        print(f"  ratio yt ghost    / ours full : {r['yt ghost'] / r['ours full']:7.1f}x")
+        for y in ("yt no-ghost", "yt ghost"):
+            print(
+                f"  ratio {y:<11} / ours full : {r[y] / r['ours full']:7.1f}x median, "
+                f"{r[y + ' min'] / r['ours full min']:.1f}x min"
+            )
         print(
             f"  ratio incl. setup (yt ghost)  : "
             f"{(r['yt ghost'] + r['yt ghost setup']) / (r['ours full'] + r['ours Mesh']):7.1f}x"
         )
-        print(f"  ours full / level-0 pass      : {r['ours full'] / r['ours level-0 pass']:7.1f}x")
+        print(
+            f"  ours full / level-0 pass      : {r['ours full'] / r['ours level-0 pass']:7.1f}x "
+            f"median, {r['ours full min'] / r['ours level-0 pass min']:.1f}x min"
+        )
 
 
 def accuracy(threads: int, runs: int, size: int, tmp: Path) -> dict:
@@ -152,11 +162,13 @@ def accuracy(threads: int, runs: int, size: int, tmp: Path) -> dict:
         yts[key] = yv
         fns[key] = yv.render_raw
         images[key] = yv.render()
-    med = common.interleaved_medians(fns, runs)
+    raw = common.interleaved_times(fns, runs)
+    med = {k: statistics.median(v) for k, v in raw.items()}
     res = {}
     for k, im in images.items():
         res[k] = dict(
             seconds=med[k],
+            min_seconds=min(raw[k]),
             truth=common.errors(im, truth),
             vs_ours_ref=common.errors(im, ref),
         )
@@ -188,7 +200,7 @@ def print_accuracy(acc: dict, threads: int, runs: int, size: int) -> None:
         f" max alpha in the image {acc['alpha_max']:.3f}"
     )
     print(
-        f"{'renderer':<34} {'ms':>8} {'RMSE truth':>11} {'max truth':>10} "
+        f"{'renderer':<34} {'ms':>8} {'min ms':>8} {'RMSE truth':>11} {'max truth':>10} "
         f"{'RMSE vs ref':>12} {'vs own conv':>12}"
     )
     res = acc["results"]
@@ -196,7 +208,8 @@ def print_accuracy(acc: dict, threads: int, runs: int, size: int) -> None:
         own = r.get("vs_own_converged")
         own_s = f"{own[0]:.2e}" if own else ""
         print(
-            f"{k:<34} {r['seconds'] * 1e3:8.1f} {r['truth'][0]:11.2e} {r['truth'][1]:10.2e} "
+            f"{k:<34} {r['seconds'] * 1e3:8.1f} {r['min_seconds'] * 1e3:8.1f} "
+            f"{r['truth'][0]:11.2e} {r['truth'][1]:10.2e} "
             f"{r['vs_ours_ref'][0]:12.2e} {own_s:>12}"
         )
     ours = res["ours default (spc 2, linear)"]
@@ -241,6 +254,7 @@ def main() -> None:
     ap.add_argument("--runs", type=int, default=None)
     ap.add_argument("--size", type=int, default=None)
     ap.add_argument("--check-orientation", action="store_true")
+    ap.add_argument("--speed-only", action="store_true", help="skip the accuracy part")
     args = ap.parse_args()
     if args.check_orientation:
         check_orientation()
@@ -254,6 +268,8 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as d:
         rows = speed(args.threads, runs, size, Path(d))
         print_speed(rows, args.threads, runs, size)
+        if args.speed_only:
+            return
         acc = accuracy(args.threads, runs, size, Path(d))
         print_accuracy(acc, args.threads, runs, size)
 

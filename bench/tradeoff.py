@@ -6,8 +6,8 @@ true image is the field itself integrated along each ray (common.truth_image).
 
 Knobs: samples_per_cell 1..32 with mapping "linear" and "exact"; image size; levels
 rendered (Mesh(h, max_level=k)) and the progressive passes of one top-down render (time
-to pass k); tile_size. Peers: yt 4.4 with and without ghost zones (num_samples 3, 10,
-30), same process, same data (through a plotfile), same camera / transfer function /
+to pass k); tile_size. Peers: yt 4.4 with and without ghost zones (num_samples 3 and
+10), same process, same data (through a plotfile), same camera / transfer function /
 size / threads (bench/common.py explains how yt is matched).
 
 Errors: RMSE and max over premultiplied RGBA against amrstitch's converged reference
@@ -146,11 +146,15 @@ def run_case(name, h, field, threads, runs, main_size, sizes, quick, tmp, yt_sam
     mesh = amrstitch.Mesh(h)
     box = common.bounding_box(h)
     refs, truths = {}, {}
+    ref_seconds = 0.0
     for size in {main_size, *sizes}:
         v = view.resized(size, size)
+        t = time.perf_counter()
         refs[size] = amrstitch.render_image(
             mesh, v.camera(), tf, quality="reference", threads=threads
         ).image
+        if size == main_size:
+            ref_seconds = time.perf_counter() - t
         if field is not None:
             truths[size] = common.truth_image(field, box, v, tf, n=1024)
     settings = settings_for(h, mesh, plotfile, view, tf, threads, sizes, quick, yt_samples)
@@ -162,12 +166,15 @@ def run_case(name, h, field, threads, runs, main_size, sizes, quick, tmp, yt_sam
         samples_per_cell=64,
         mapping="exact",
     )
-    settings.append(ref_setting)
     for st in settings:
         st.image = st.fn()  # warm-up; keeps the image
     raw = common.interleaved_times({id(st): st.fn for st in settings}, runs)
     med = {k: statistics.median(v) for k, v in raw.items()}
     low = {k: min(v) for k, v in raw.items()}
+    # The reference is timed once (it is slow and only a marker on the plots).
+    ref_setting.image = refs[main_size]
+    med[id(ref_setting)] = low[id(ref_setting)] = ref_seconds
+    settings.append(ref_setting)
     pt, pmin, pims = progressive(mesh, view, tf, threads, runs)
     for k, (t, im) in enumerate(zip(pt, pims, strict=True)):
         st = Setting(
@@ -213,9 +220,9 @@ def run_case(name, h, field, threads, runs, main_size, sizes, quick, tmp, yt_sam
     return rows
 
 
-def pareto(rows, key):
+def pareto(rows, key, tkey="median_s"):
     """Rows not dominated in (time, error) among the same case and image size."""
-    pts = sorted(rows, key=lambda r: (r["median_s"], r[key]))
+    pts = sorted(rows, key=lambda r: (r[tkey], r[key]))
     front, best = [], float("inf")
     for r in pts:
         if r[key] < best:
@@ -281,7 +288,7 @@ def main() -> None:
     runs = args.runs or (2 if args.quick else 3)
     main_size = 128 if args.quick else 256
     sizes = (64, 128, 256) if args.quick else (128, 256, 512)
-    yt_samples = (10,) if args.quick else (3, 10, 30)
+    yt_samples = (10,) if args.quick else (3, 10)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
@@ -349,9 +356,10 @@ def main() -> None:
             for r in rows
             if r["case"] == case and r["size"] == main_size and r["knob"] not in ("reference",)
         ]
-        print(f"\nPareto front ({case}, {key}, {main_size}x{main_size}):")
-        for r in pareto(rs, key):
-            print(f"  {r['knob']:<34} {r['label']:>9} {r['median_s'] * 1e3:9.1f} ms  {r[key]:.2e}")
+        for tkey in ("median_s", "min_s"):
+            print(f"\nPareto front ({case}, {key}, {main_size}x{main_size}, time {tkey}):")
+            for r in pareto(rs, key, tkey):
+                print(f"  {r['knob']:<34} {r['label']:>9} {r[tkey] * 1e3:9.1f} ms  {r[key]:.2e}")
     print(f"\nwrote {out / 'tradeoff.csv'} and tradeoff_*.png")
 
 
