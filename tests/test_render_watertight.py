@@ -14,8 +14,9 @@ from test_render_cases import (
     two_level,
 )
 
-import amr_cases
 import amrstitch
+
+import amr_cases
 
 A = 0.3  # slab opacity per world unit
 

@@ -18,6 +18,13 @@
 // of pass k (levels 0..k rendered) when l <= k < removed_at. removed_at is l + 1 for a
 // cube with a corner covered by level l + 1 (it is replaced when that level arrives),
 // and kForever otherwise. The complete mesh is the cells with removed_at == kForever.
+//
+// What the renderer relies on (keep it true):
+//  - vertex positions are exactly Hierarchy::cell_centre(level, index), the expression
+//    used for every lattice plane, so shared planes give bit-identical ray parameters;
+//  - holes of a region are disjoint, and the finer cells fill exactly their union;
+//  - a DualHex cell is the lattice box cube_of(cell) .. cube_of(cell) + 1 of its level;
+//  - two cells sharing a face list the same vertex ids on it.
 #pragma once
 
 #include <array>
@@ -52,7 +59,7 @@ struct RegularRegion {
     int level = 0;
     int box = 0;
     IndexBox cubes;               // lower-corner indices of the cubes: [box.lo, box.hi - 1]
-    std::vector<IndexBox> holes;  // cube ranges with a corner covered by level + 1
+    std::vector<IndexBox> holes;  // disjoint cube ranges with a corner covered by level + 1
 };
 
 struct ExplicitCell {
@@ -127,6 +134,7 @@ class Mesh {
     struct CubeCorners {
         std::array<CellRef, 8> ref;
         std::array<int, 8> level;
+        std::array<Index3, 8> index;  // of each representative, in its level
         bool all_real = true, any_covered = false, valid = false;
     };
     struct CellKey {
@@ -142,7 +150,8 @@ class Mesh {
     void emit_split(const ExplicitCell& cell, const CellCorners& cc);
     bool covered(int l, const Index3& p) const;
     // Finest cell at level <= l holding the centre of lattice point p of level l.
-    bool representative(int l, const Index3& p, int& rep_level, CellRef& ref) const;
+    bool representative(int l, const Index3& p, int& rep_level, CellRef& ref,
+                        Index3& rep_index) const;
     int64_t cube_key(const Index3& c) const;
     const std::vector<CellKey>& lookup(int l) const;
     bool regular_cube(int l, const Index3& c, int& box) const;
