@@ -28,29 +28,27 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-import amrstitch  # noqa: E402
 import common  # noqa: E402
-import generated  # noqa: E402
 import numpy as np  # noqa: E402
-from amrstitch._core import Renderer  # noqa: E402
+
+import amrstitch  # noqa: E402
+
+import generated  # noqa: E402
 
 
 def amrstitch_timers(mesh, view, tf, threads: int) -> dict:
     cam = view.camera()
 
-    def full():
+    def full():  # the complete image alone (render_image: progressive=False)
         return amrstitch.render_image(mesh, cam, tf, threads=threads)
 
-    def level0():
+    def level0():  # the first pass of a progressive render: level 0 only
         return next(iter(amrstitch.render(mesh, cam, tf, threads=threads)))
 
-    r = Renderer(mesh, cam, tf, threads=threads)
-    last = r.num_passes - 1
+    def all_passes():  # every progressive pass up to the complete image
+        return list(amrstitch.render(mesh, cam, tf, threads=threads))
 
-    def last_pass():
-        return r.render_pass(last)
-
-    return {"ours full": full, "ours level-0 pass": level0, "ours last pass only": last_pass}
+    return {"ours full": full, "ours level-0 pass": level0, "ours all passes": all_passes}
 
 
 def speed(threads: int, runs: int, size: int, tmp: Path) -> list[dict]:
@@ -103,7 +101,7 @@ def print_speed(rows: list[dict], threads: int, runs: int, size: int) -> None:
         for k in (
             "ours full",
             "ours level-0 pass",
-            "ours last pass only",
+            "ours all passes",
             "yt no-ghost",
             "yt ghost",
         ):

@@ -19,8 +19,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-import amrstitch
 import numpy as np
+
+import amrstitch
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path("/work/shared/data")

@@ -30,10 +30,12 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-import amrstitch  # noqa: E402
 import common  # noqa: E402
-import generated  # noqa: E402
 import matplotlib  # noqa: E402
+
+import amrstitch  # noqa: E402
+
+import generated  # noqa: E402
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
