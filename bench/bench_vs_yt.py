@@ -141,12 +141,17 @@ def accuracy(threads: int, runs: int, size: int, tmp: Path) -> dict:
         common.truth_image(field, box, small, tf, n=2048),
     )
     mesh = amrstitch.Mesh(h)
+    coarse = amrstitch.Mesh(h, max_level=1)  # levels 0..1: a cheaper peer at yt's error
     cam = view.camera()
     ref = amrstitch.render_image(mesh, cam, tf, quality="reference", threads=threads).image
     fns = {
         "ours default (spc 2, linear)": lambda: amrstitch.render_image(
             mesh, cam, tf, threads=threads
         ),
+        "ours spc 4, exact": lambda: amrstitch.render_image(
+            mesh, cam, tf, samples_per_cell=4, mapping="exact", threads=threads
+        ),
+        "ours levels 0..1 only": lambda: amrstitch.render_image(coarse, cam, tf, threads=threads),
         "ours reference (spc 64, exact)": lambda: amrstitch.render_image(
             mesh, cam, tf, quality="reference", threads=threads
         ),
@@ -217,6 +222,20 @@ def print_accuracy(acc: dict, threads: int, runs: int, size: int) -> None:
             f"yt {ghost} (10) / ours default: time {y['seconds'] / ours['seconds']:.1f}x, "
             f"truth RMSE {y['truth'][0] / ours['truth'][0]:.2f}x"
         )
+    # Equal accuracy: the fastest amrstitch setting whose truth RMSE and max are no worse
+    # than the yt image's, against that yt image's time.
+    mine = {k: r for k, r in res.items() if k.startswith("ours")}
+    for k, y in res.items():
+        if not k.startswith("yt"):
+            continue
+        ok = [
+            r
+            for r in mine.values()
+            if r["truth"][0] <= y["truth"][0] and r["truth"][1] <= y["truth"][1]
+        ]
+        best = min(ok, key=lambda r: r["seconds"])
+        name = next(n for n, r in mine.items() if r is best)
+        print(f"at no worse error than {k}: {name}, {y['seconds'] / best['seconds']:.1f}x faster")
 
 
 def check_orientation() -> None:
@@ -253,6 +272,7 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=None)
     ap.add_argument("--check-orientation", action="store_true")
     ap.add_argument("--speed-only", action="store_true", help="skip the accuracy part")
+    ap.add_argument("--accuracy-only", action="store_true", help="skip the speed part")
     args = ap.parse_args()
     if args.check_orientation:
         check_orientation()
@@ -264,8 +284,9 @@ def main() -> None:
         f"cores on this machine: {os.cpu_count()})"
     )
     with tempfile.TemporaryDirectory() as d:
-        rows = speed(args.threads, runs, size, Path(d))
-        print_speed(rows, args.threads, runs, size)
+        if not args.accuracy_only:
+            rows = speed(args.threads, runs, size, Path(d))
+            print_speed(rows, args.threads, runs, size)
         if args.speed_only:
             return
         acc = accuracy(args.threads, runs, size, Path(d))
