@@ -107,8 +107,9 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
     levels: CollectionProperty(type=AMRLevelSettings)
     samples_per_cell: IntProperty(
         name="Samples per Cell",
+        # 4 with the exact mapping: the knee of the measured trade (bench/TRADEOFF.md).
         description="Riemann sum samples per cell along a ray (paper: 2)",
-        default=2,
+        default=4,
         min=1,
         max=256,
         soft_max=32,
@@ -120,7 +121,7 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
             ("LINEAR", "Linear", "Interpolate cell parameters linearly (paper, fast)"),
             ("EXACT", "Exact", "Invert the trilinear map at every sample (accurate)"),
         ),
-        default="LINEAR",
+        default="EXACT",
     )
     order: EnumProperty(
         name="Order",

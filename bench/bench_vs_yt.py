@@ -28,11 +28,11 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-import common  # noqa: E402
 import numpy as np  # noqa: E402
 
 import amrstitch  # noqa: E402
 
+import common  # noqa: E402
 import generated  # noqa: E402
 
 

@@ -66,7 +66,6 @@ def make_scene(size: tuple[int, int] = (640, 480)) -> bpy.types.Collection:
     s = coll.amr
     addon_module("transfer").set_ramp(s.ramp.color_ramp, transfer_stops(s.value_min, s.value_max))
     s.density = DENSITY
-    s.samples_per_cell = 2
     # Coarse levels a little desaturated, so the refinement reads at a glance.
     for level, (opacity, saturation) in zip(
         s.levels, ((1.0, 0.55), (1.0, 0.8), (1.0, 1.0)), strict=False

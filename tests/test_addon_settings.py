@@ -18,7 +18,7 @@ RESULT["imported"] = {"field": s.field, "levels": len(s.levels), "fields": list(
 stops = ((0.0, (0.1, 0.2, 0.3, 0.0)), (0.4, (0.9, 0.5, 0.1, 0.5)), (1.0, (1.0, 1.0, 1.0, 1.0)))
 transfer.set_ramp(s.ramp.color_ramp, stops)
 s.value_min, s.value_max, s.value_scale = 0.5, 7.0, "LOG"
-s.samples_per_cell, s.mapping, s.order, s.density = 5, "EXACT", "BOTTOM_UP", 2.5
+s.samples_per_cell, s.mapping, s.order, s.density = 5, "LINEAR", "BOTTOM_UP", 2.5
 s.levels[0].opacity, s.levels[1].saturation = 0.25, 0.4
 s.levels[1].show_boxes = False
 RESULT["hidden_now"] = [c.hide_viewport for c in coll.children]
@@ -55,7 +55,7 @@ def test_settings_saved_in_blend(tmp_path):
     assert r["hidden_now"] == [False, True]
     assert back["field"] == "energy" and back["max_level"] == 1
     assert back["range"] == [0.5, 7.0] and back["scale"] == "LOG"
-    assert back["quality"] == [5, "EXACT", "BOTTOM_UP", 2.5]
+    assert back["quality"] == [5, "LINEAR", "BOTTOM_UP", 2.5]  # all differ from the defaults
     assert back["weights"] == [[0.25, 1.0, True], [1.0, back["weights"][1][1], False]]
     assert abs(back["weights"][1][1] - 0.4) < 1e-6
     assert back["hidden"] == [False, True]

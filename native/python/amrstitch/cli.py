@@ -115,8 +115,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--density", type=float, help="extinction per unit length at alpha 1")
     r.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
     r.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
-    r.add_argument("--samples-per-cell", type=int, default=2)
-    r.add_argument("--mapping", choices=("linear", "exact"), default="linear")
+    r.add_argument("--samples-per-cell", type=int, default=4)  # bench/TRADEOFF.md
+    r.add_argument("--mapping", choices=("linear", "exact"), default="exact")
     r.add_argument("--order", choices=("top-down", "bottom-up"), default="top-down")
     return p
 
