@@ -453,6 +453,19 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
         s.source = cur_item;
         sc.segs.push_back(s);
     };
+    // The ray's interval in a lattice box, clipped to the ray's range. A ray grazing the
+    // box at an edge leaves a zero-length chaining link and no interval.
+    auto box_interval = [&](uint32_t pixel, const Ray& ray, const LatticeBox& box, double& ta,
+                            double& tb) {
+        if (!lattice_box_interval(ray, box, ta, tb)) return false;
+        if (tb <= ta) {
+            if (tb >= ray.tmin && ta <= ray.tmax) push(pixel, ta, tb, Accum{});
+            return false;
+        }
+        ta = std::max(ta, ray.tmin);
+        tb = std::min(tb, ray.tmax);
+        return ta < tb;
+    };
 
     for (size_t bi = 0; bi < bin_size; ++bi) {
         const Item& it = items[bin[bi]];
@@ -492,15 +505,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                     const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
                     const Ray& ray = sc.rays[pix];
                     double ta, tb;
-                    if (!lattice_box_interval(ray, rbox, ta, tb)) continue;
-                    if (tb <= ta) {
-                        // Grazed at an edge: a chaining link only.
-                        if (tb >= ray.tmin && ta <= ray.tmax) push(pix, ta, tb, Accum{});
-                        continue;
-                    }
-                    ta = std::max(ta, ray.tmin);
-                    tb = std::min(tb, ray.tmax);
-                    if (!(ta < tb)) continue;
+                    if (!box_interval(pix, ray, rbox, ta, tb)) continue;
                     // Subtract the holes' t-intervals (same lattice planes as the stitch
                     // cells that fill them).
                     sc.cuts.clear();
@@ -542,14 +547,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                     const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
                     const Ray& ray = sc.rays[pix];
                     double ta, tb;
-                    if (!lattice_box_interval(ray, cbox, ta, tb)) continue;
-                    if (tb <= ta) {
-                        if (tb >= ray.tmin && ta <= ray.tmax) push(pix, ta, tb, Accum{});
-                        continue;
-                    }
-                    ta = std::max(ta, ray.tmin);
-                    tb = std::min(tb, ray.tmax);
-                    if (!(ta < tb)) continue;
+                    if (!box_interval(pix, ray, cbox, ta, tb)) continue;
                     Accum acc;
                     integrate_box(ray, ta, tb, lo, inv, cc.value.data(), shading, acc);
                     push(pix, ta, tb, acc);
