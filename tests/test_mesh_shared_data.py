@@ -86,3 +86,27 @@ def test_rebuilding_with_max_level_models_only_what_is_asked():
     full = amrstitch.Mesh(h)
     assert coarse.memory_bytes < full.memory_bytes / 10
     assert coarse.volume() == pytest.approx(np.prod(np.subtract(*dual_domain(h)[::-1])))
+
+
+def test_stitch_corners_are_exact_cell_centres():
+    """The renderer's watertightness needs corners computed exactly as cell centres."""
+    h = amrstitch.load(DATASETS["amrclaw_frame3"])
+    pos, info = amrstitch.Mesh(h)._explicit_cell_arrays()
+    level, split = info[:, 0], info[:, 2].astype(bool)
+    assert len(pos) > 1000 and not split.any()
+    origin = np.array(h.origin)
+    on_lattice = np.zeros(pos.shape[:2], bool)
+    for m in range(h.num_levels):
+        dx = np.array(h.dx(m))
+        idx = np.round((pos - origin) / dx - 0.5)
+        exact = np.all(origin + (idx + 0.5) * dx == pos, axis=2)
+        # A corner is a cell of the cell's own level or of the level below it.
+        on_lattice |= exact & ((level[:, None] == m) | (level[:, None] == m + 1))
+    assert on_lattice.all()
+    # Each cell has at least one corner on its own level (the cube it came from).
+    own = np.zeros(len(pos), bool)
+    for m in range(h.num_levels):
+        dx = np.array(h.dx(m))
+        idx = np.round((pos - origin) / dx - 0.5)
+        own |= (level == m) & np.any(np.all(origin + (idx + 0.5) * dx == pos, axis=2), axis=1)
+    assert own.all()

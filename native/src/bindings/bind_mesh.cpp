@@ -94,25 +94,6 @@ eight vertex references. The interpolant is continuous across every level bounda
             "cell volume of their level, over interior Gauss points (or, with boundary=True, "
             "a 5x5x5 grid that includes corners, edges and faces).")
         .def(
-            "_explicit_cells_at",
-            [](const Mesh& mesh, double x, double y, double z) {
-                py::list out;
-                for (size_t n : mesh.explicit_cells_at({x, y, z})) {
-                    const ExplicitCell& c = mesh.explicit_cells()[n];
-                    const CellCorners cc = mesh.corners(c);
-                    const Index3 cube = mesh.cube_of(c);
-                    py::list pos;
-                    for (const Vec3& p : cc.position) pos.append(py::make_tuple(p[0], p[1], p[2]));
-                    out.append(py::dict(py::arg("level") = c.level,
-                                        py::arg("cube") = py::make_tuple(cube[0], cube[1], cube[2]),
-                                        py::arg("shape") = static_cast<int>(c.shape),
-                                        py::arg("split") = c.split(), py::arg("vertex") = cc.vertex,
-                                        py::arg("position") = pos));
-                }
-                return out;
-            },
-            "Diagnostics: the explicit cells holding one point, with their corners.")
-        .def(
             "_explicit_cell_arrays",
             [](const Mesh& mesh) {
                 const auto& cells = mesh.explicit_cells();

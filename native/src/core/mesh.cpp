@@ -411,17 +411,6 @@ int Mesh::locate_explicit(int l, const Vec3& p, double* value, bool count_all) c
     return found;
 }
 
-std::vector<size_t> Mesh::explicit_cells_at(const Vec3& p) const {
-    std::vector<size_t> out;
-    for (size_t n = 0; n < cells_.size(); ++n) {
-        if (cells_[n].removed_at != kForever) continue;
-        const CellCorners cc = corners(cells_[n]);
-        Vec3 t{0.5, 0.5, 0.5};
-        if (locate_in_cell(cc.position, p, t, 0.0)) out.push_back(n);
-    }
-    return out;
-}
-
 double Mesh::sample(const Vec3& p) const {
     const Vec3& o = hierarchy_->origin();
     for (int l = max_level_; l >= 0; --l) {

@@ -114,9 +114,6 @@ class Mesh {
     std::array<double, 2> jacobian_range(bool boundary = false) const;
     size_t memory_bytes() const;
 
-    // Explicit complete-mesh cells holding p (for diagnostics): indices into explicit_cells().
-    std::vector<size_t> explicit_cells_at(const Vec3& p) const;
-
     Index3 cube_of(const ExplicitCell& cell) const {
         return {cell.cube[0], cell.cube[1], cell.cube[2]};
     }
