@@ -167,7 +167,10 @@ Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube) const {
 }
 
 CellCorners Mesh::corners_of_cube(int l, const Index3& cube) const {
-    const CubeCorners r = resolve(l, cube);
+    return corners_from(resolve(l, cube));
+}
+
+CellCorners Mesh::corners_from(const CubeCorners& r) const {
     CellCorners cc;
     for (size_t c = 0; c < 8; ++c) {
         cc.vertex[c] = static_cast<uint32_t>(r.ref[c].value_index);
@@ -197,7 +200,7 @@ void Mesh::emit_shell_cube(int l, int b, const Index3& cube) {
                  static_cast<int32_t>(cube[2])};
     cell.level = static_cast<int16_t>(l);
     cell.removed_at = r.any_covered ? l + 1 : kForever;
-    const CellCorners cc = corners_of_cube(l, cube);
+    const CellCorners cc = corners_from(r);  // resolved once above
     cell.shape = shape_of(cc.vertex, r.all_real);
     // How far representatives sit from their lattice points bounds the point-location search.
     double displacement = 0;

@@ -141,6 +141,7 @@ class Mesh {
 
     CubeCorners resolve(int l, const Index3& cube) const;
     CellCorners corners_of_cube(int l, const Index3& cube) const;
+    CellCorners corners_from(const CubeCorners& resolved) const;
     void build_level(int l);
     void emit_shell_cube(int l, int b, const Index3& cube);
     bool folds(const CellCorners& cc, int level) const;
