@@ -296,32 +296,23 @@ def main() -> None:
     rows = []
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
-        frame3 = amrstitch.load(common.SHARED["amrclaw_frame3"][0], "density")
-        rows += run_case(
-            "amrclaw_frame3",
-            frame3,
-            None,
-            args.threads,
-            runs,
-            main_size,
-            sizes,
-            args.quick,
-            tmp,
-            yt_samples,
-        )
-        shell = generated.shell_hierarchy(48, 3)
-        rows += run_case(
-            "shell_analytic",
-            shell,
-            generated.blast_field,
-            args.threads,
-            runs,
-            main_size,
-            sizes,
-            args.quick,
-            tmp,
-            yt_samples,
-        )
+        cases = [
+            ("amrclaw_frame3", amrstitch.load(common.SHARED["amrclaw_frame3"][0], "density"), None),
+            ("shell_analytic", generated.shell_hierarchy(48, 3), generated.blast_field),
+        ]
+        for name, hierarchy, field in cases:
+            rows += run_case(
+                name,
+                hierarchy,
+                field,
+                args.threads,
+                runs,
+                main_size,
+                sizes,
+                args.quick,
+                tmp,
+                yt_samples,
+            )
     with open(out / "tradeoff.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=FIELDS)
         w.writeheader()
