@@ -21,38 +21,44 @@ inline Vec3 corner_param(int c) {
             static_cast<double>((c >> 2) & 1)};
 }
 
-// Triangle (p, q, r) of corners, outward oriented. Appends a hit when the ray crosses it.
-inline void triangle(const Ray& ray, const CellGeometry& cell, const Sheared* v, int p, int q,
-                     int r, Hit* hits, int& n) {
-    const uint32_t* id = cell.vertex;
-    if (id[p] == id[q] || id[q] == id[r] || id[p] == id[r]) return;  // degenerate
-    // Sort by vertex id; track the permutation's parity.
-    int a = p, b = q, c = r;
-    bool odd = false;
-    if (id[a] > id[b]) std::swap(a, b), odd = !odd;
-    if (id[b] > id[c]) std::swap(b, c), odd = !odd;
-    if (id[a] > id[b]) std::swap(a, b), odd = !odd;
+// Edge functions of one ray against one cell, each canonical edge computed once: an
+// edge is shared by two faces (or is a face diagonal), so this halves the work.
+struct EdgeCache {
+    const Sheared* v;
+    uint64_t known = 0;
+    double value[64];
+    int8_t sign[64];
+    inline int get(int a, int b, double& out) {
+        const int k = a * 8 + b;
+        if (!(known >> k & 1)) {
+            sign[k] = static_cast<int8_t>(edge_sign(v[a], v[b], value[k]));
+            known |= uint64_t{1} << k;
+        }
+        out = value[k];
+        return sign[k];
+    }
+};
+
+// Appends a hit when the ray crosses the triangle.
+inline void triangle(const Ray& ray, const CellGeometry& cell, const Sheared* v,
+                     const CellTriangles::Tri& tr, EdgeCache& edges, Hit* hits, int& n) {
+    const int a = tr.a, b = tr.b, c = tr.c;
     double U, V, W;
-    const int su = edge_sign(v[b], v[c], U);
-    int sv = edge_sign(v[a], v[c], V);
+    const int su = edges.get(b, c, U);
+    if (su == 0) return;
+    int sv = edges.get(a, c, V);
     V = -V;  // edge c -> a is the canonical a -> c reversed
     sv = -sv;
-    const int sw = edge_sign(v[a], v[b], W);
-    if (su == 0 || su != sv || su != sw) return;
+    if (su != sv) return;
+    const int sw = edges.get(a, b, W);
+    if (su != sw) return;
     const double det = U + V + W;
     if (det == 0.0 || !std::isfinite(det)) return;
     // An axis-aligned triangle uses the plane formula, like every box face (rule 1).
     double t;
-    const Vec3 &A = cell.position[a], &B = cell.position[b], &C = cell.position[c];
-    int plane = -1;
-    for (int k = 0; k < 3; ++k) {
-        if (A[k] == B[k] && A[k] == C[k] && ray.d[k] != 0.0) {
-            plane = k;
-            break;
-        }
-    }
-    if (plane >= 0) {
-        t = (A[plane] - ray.o[plane]) * ray.invd[plane];
+    const int plane = tr.plane;
+    if (plane >= 0 && ray.d[plane] != 0.0) {
+        t = (cell.position[a][plane] - ray.o[plane]) * ray.invd[plane];
     } else {
         t = (U * v[a].z + V * v[b].z + W * v[c].z) / det;
     }
@@ -63,9 +69,27 @@ inline void triangle(const Ray& ray, const CellGeometry& cell, const Sheared* v,
     h.t = t;
     // In the shear frame the ray runs along +z, so a triangle whose outward orientation
     // has negative projected area faces the ray: entry.
-    const double outward_det = odd ? -det : det;
+    const double outward_det = tr.odd ? -det : det;
     h.front = outward_det < 0;
     for (int k = 0; k < 3; ++k) h.s[k] = ba * pa[k] + bb * pb[k] + bc * pc[k];
+}
+
+void add_triangle(const CellGeometry& cell, int p, int q, int r, CellTriangles& out) {
+    const uint32_t* id = cell.vertex;
+    if (id[p] == id[q] || id[q] == id[r] || id[p] == id[r]) return;  // degenerate
+    // Sort by vertex id; track the permutation's parity.
+    int a = p, b = q, c = r;
+    bool odd = false;
+    if (id[a] > id[b]) std::swap(a, b), odd = !odd;
+    if (id[b] > id[c]) std::swap(b, c), odd = !odd;
+    if (id[a] > id[b]) std::swap(a, b), odd = !odd;
+    const Vec3 &A = cell.position[a], &B = cell.position[b], &C = cell.position[c];
+    int8_t plane = -1;
+    for (int k = 0; k < 3 && plane < 0; ++k) {
+        if (A[k] == B[k] && A[k] == C[k]) plane = static_cast<int8_t>(k);
+    }
+    out.tri[out.count++] = {static_cast<uint8_t>(a), static_cast<uint8_t>(b),
+                            static_cast<uint8_t>(c), odd, plane};
 }
 
 }  // namespace
@@ -89,11 +113,8 @@ void finish_ray(Ray& r) {
     r.sz = 1.0 / r.d[kz];
 }
 
-int intersect_cell(const Ray& r, const CellGeometry& cell, CellHit* out) {
-    Sheared v[8];
-    for (int i = 0; i < 8; ++i) v[i] = shear(r, cell.position[i]);
-    Hit hits[12];
-    int n = 0;
+CellTriangles triangulate_cell(const CellGeometry& cell) {
+    CellTriangles out;
     for (const auto& f : kFace) {
         // Diagonal through the corner with the smallest vertex id: a choice both cells
         // sharing the face make identically.
@@ -102,9 +123,21 @@ int intersect_cell(const Ray& r, const CellGeometry& cell, CellHit* out) {
             if (cell.vertex[f[i]] < cell.vertex[f[m]]) m = i;
         }
         const int q0 = f[m], q1 = f[(m + 1) & 3], q2 = f[(m + 2) & 3], q3 = f[(m + 3) & 3];
-        triangle(r, cell, v, q0, q1, q2, hits, n);
-        triangle(r, cell, v, q0, q2, q3, hits, n);
+        add_triangle(cell, q0, q1, q2, out);
+        add_triangle(cell, q0, q2, q3, out);
     }
+    return out;
+}
+
+int intersect_cell(const Ray& r, const CellGeometry& cell, const CellTriangles& tris,
+                   CellHit* out) {
+    Sheared v[8];
+    for (int i = 0; i < 8; ++i) v[i] = shear(r, cell.position[i]);
+    EdgeCache edges;
+    edges.v = v;
+    Hit hits[12];
+    int n = 0;
+    for (int i = 0; i < tris.count; ++i) triangle(r, cell, v, tris.tri[i], edges, hits, n);
     if (n < 2) return 0;
     int fronts = 0;
     for (int i = 0; i < n; ++i) fronts += hits[i].front ? 1 : 0;

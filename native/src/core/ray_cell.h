@@ -152,6 +152,19 @@ struct CellGeometry {
     const uint32_t* vertex;
 };
 
+// The cell's faces split into triangles (rule 2), each with its corners in vertex-id
+// order. It depends on the cell only, so it is built once per cell, not per ray.
+struct CellTriangles {
+    struct Tri {
+        uint8_t a, b, c;  // corners sorted by vertex id
+        bool odd;         // that sort was an odd permutation of the outward order
+        int8_t plane;     // axis the triangle is perpendicular to, or -1
+    };
+    Tri tri[12];
+    int count = 0;
+};
+CellTriangles triangulate_cell(const CellGeometry& cell);
+
 // One pass of a ray through a cell: [t0, t1] with cube parameters at both ends. t1 < t0
 // can happen (by rounding) when the ray only grazes the cell at an edge or vertex; such
 // a segment is kept, because its ends are what neighbouring segments chain to.
@@ -161,6 +174,6 @@ struct CellHit {
 };
 
 // Intersects the cell's 6 (triangulated) faces; writes at most 6 hits, returns how many.
-int intersect_cell(const Ray& r, const CellGeometry& cell, CellHit* out);
+int intersect_cell(const Ray& r, const CellGeometry& cell, const CellTriangles& tris, CellHit* out);
 
 }  // namespace amrstitch

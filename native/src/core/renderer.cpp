@@ -116,6 +116,8 @@ struct Renderer::Item {
 struct Renderer::TileScratch {
     std::vector<Ray> rays;
     std::vector<Segment> segs;
+    std::vector<Segment> sorted;             // the counting sort's target
+    std::vector<uint32_t> first_of, cursor;  // per pixel of the tile
     std::vector<std::pair<double, double>> cuts;
     std::vector<const void*> holes;
     std::vector<std::pair<double, int>> nodes;
@@ -320,7 +322,8 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     for (size_t w = 0; w < wstats.size(); ++w) {
         st.unchained_pixels += wstats[w].unchained_pixels;
         st.segments += wstats[w].segments;
-        st.peak_segment_bytes += scratch[w].max_segs * sizeof(Segment);
+        // Two buffers per thread: the segments and their bucketed copy.
+        st.peak_segment_bytes += 2 * scratch[w].max_segs * sizeof(Segment);
     }
     result.complete = done.load() == ntiles;
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -334,10 +337,16 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
 // order. An unbalanced pair "end, then start" is a gap, a crack only when it lies inside
 // the dual box that the pass must tile; any other imbalance is an overlap.
 bool Renderer::chained(TileScratch& sc, size_t b, size_t e, const Ray& ray, int level) const {
+    // The common case: no links, and sorted segments meet end to start exactly.
+    bool links = sc.segs[b].flags != 0;
+    bool meet = true;
+    for (size_t k = b + 1; k < e; ++k) {
+        links |= sc.segs[k].flags != 0;
+        meet &= sc.segs[k - 1].t1 == sc.segs[k].t0;
+    }
+    if (meet && !links) return true;
     auto& nodes = sc.nodes;
     nodes.clear();
-    bool links = false;
-    for (size_t k = b; k < e; ++k) links |= sc.segs[k].flags != 0;
     if (links) {
         // A ray that only grazes cells (at an edge, next to empty space) leaves a
         // component of links that touches no proper segment: it carries nothing and is
@@ -556,6 +565,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
         } else {
             const CellCorners cc = mesh_.corners(cells[it.index]);
             const CellGeometry geo{cc.position.data(), cc.vertex.data()};
+            const CellTriangles tris = triangulate_cell(geo);
             CellHit hits[6];
             // A padded bounding box rejects most rays of the screen box cheaply; the
             // padding keeps it conservative, so the exact test alone decides.
@@ -577,7 +587,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                     const Ray& ray = sc.rays[pix];
                     double ba, bb;
                     if (!slab(ray, blo, bhi, ba, bb) || ba > bb) continue;
-                    const int n = intersect_cell(ray, geo, hits);
+                    const int n = intersect_cell(ray, geo, tris, hits);
                     for (int k = 0; k < n; ++k) {
                         CellHit hit = hits[k];
                         if (hit.t1 <= hit.t0) {
@@ -609,15 +619,29 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
         }
     }
 
-    // Sort per pixel along the ray. A degenerate (zero or inverted) link sorts by its
-    // smaller end and before a proper segment starting there, so chains stay ordered.
-    std::sort(sc.segs.begin(), sc.segs.end(), [](const Segment& a, const Segment& b) {
-        if (a.pixel != b.pixel) return a.pixel < b.pixel;
-        const double ka = a.key(), kb = b.key();
-        if (ka != kb) return ka < kb;
-        if (a.flags != b.flags) return a.flags > b.flags;
-        return a.t0 < b.t0;
-    });
+    // Bucket the segments by pixel (a counting sort: linear, unlike one big sort of
+    // 64-byte records), then order each pixel's few segments along the ray. A degenerate
+    // (zero or inverted) link sorts by its smaller end and before a proper segment
+    // starting there, so chains stay ordered.
+    const size_t npix = static_cast<size_t>(tw) * (py1 - py0 + 1);
+    auto& first_of = sc.first_of;
+    first_of.assign(npix + 1, 0);
+    for (const Segment& s : sc.segs) ++first_of[s.pixel + 1];
+    for (size_t p = 0; p < npix; ++p) first_of[p + 1] += first_of[p];
+    sc.cursor.assign(first_of.begin(), first_of.end() - 1);
+    sc.sorted.resize(sc.segs.size());
+    for (const Segment& s : sc.segs) sc.sorted[sc.cursor[s.pixel]++] = s;
+    std::swap(sc.segs, sc.sorted);
+    for (size_t p = 0; p < npix; ++p) {
+        if (first_of[p + 1] - first_of[p] < 2) continue;
+        std::sort(sc.segs.begin() + first_of[p], sc.segs.begin() + first_of[p + 1],
+                  [](const Segment& a, const Segment& b) {
+                      const double ka = a.key(), kb = b.key();
+                      if (ka != kb) return ka < kb;
+                      if (a.flags != b.flags) return a.flags > b.flags;
+                      return a.t0 < b.t0;
+                  });
+    }
     sc.max_segs = std::max(sc.max_segs, sc.segs.size());
     stats.segments += sc.segs.size();
 
