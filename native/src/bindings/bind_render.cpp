@@ -53,6 +53,7 @@ py::dict stats_dict(const PassStats& s) {
     py::dict d;
     d["unchained_pixels"] = s.unchained_pixels;
     d["segments"] = s.segments;
+    d["cell_crossings"] = s.cell_crossings;
     d["cells_projected"] = s.cells_projected;
     d["regions"] = s.regions;
     d["explicit_cells"] = s.explicit_cells;

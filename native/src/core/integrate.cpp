@@ -57,7 +57,7 @@ void integrate_cell(const Ray& r, const CellHit& hit, const Vec3* position, cons
                     const Shading& sh, Accum& acc) {
     const int n = sh.samples;
     const double ds = (hit.t1 - hit.t0) / n;
-    if (!(ds > 0) || sh.skip(value)) return;
+    if (!(ds > 0)) return;
     double c[4];
     for (int i = 0; i < n; ++i) {
         const double f = (i + 0.5) / n;

@@ -59,12 +59,13 @@ inline double trilinear(const double* v, double u, double w1, double w2) {
 }
 
 // [ta, tb] inside an axis-aligned cube with lower corner lo and 1/size inv; its
-// parameters are exactly linear in position, so sampled values are exact.
+// parameters are exactly linear in position, so sampled values are exact. The caller
+// has already skipped transparent cells (Shading::skip), once per cell.
 inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, const Vec3& inv,
                           const double* v, const Shading& sh, Accum& acc) {
     const int n = sh.samples;
     const double ds = (tb - ta) / n;
-    if (!(ds > 0) || sh.skip(v)) return;
+    if (!(ds > 0)) return;
     double c[4];
     for (int i = 0; i < n; ++i) {
         const double t = ta + (i + 0.5) * ds;
@@ -76,7 +77,8 @@ inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, co
     }
 }
 
-// One hit of a general cell (positions and values of its 8 corners).
+// One hit of a general cell (positions and values of its 8 corners); like
+// integrate_box, transparent cells are skipped by the caller.
 void integrate_cell(const Ray& r, const CellHit& hit, const Vec3* position, const double* value,
                     const Shading& sh, Accum& acc);
 

@@ -30,20 +30,50 @@ void box_corners(const Vec3& lo, const Vec3& hi, Vec3* out) {
 
 // One regular region's cubes, for the 3D DDA.
 struct RegionMarch {
-    const double* data;  // the box's values, x fastest
-    Index3 blo;          // the box's lower cell index
-    Index3 stride;       // 1, nx, nx * ny
-    Index3 clo, chi;     // cube index range
-    Vec3 org, dx, inv;   // hierarchy origin, the level's dx and 1 / dx
+    const double* data;     // the box's values, x fastest
+    const uint64_t* clear;  // one bit per cube (x fastest): transparent, skip it
+    Index3 blo;             // the box's lower cell index
+    Index3 stride;          // 1, nx, nx * ny
+    Index3 clo, chi;        // cube index range
+    Index3 cstride;         // cube strides: 1, cubes in x, cubes in x * y
+    Vec3 org, dx, inv;      // hierarchy origin, the level's dx and 1 / dx
     // Lattice plane coordinate: the same expression as Hierarchy::cell_centre, so the
     // value is bit-identical to every other code path's (rule 1 in ray_cell.h).
     double coord(int k, int64_t i) const { return org[k] + (static_cast<double>(i) + 0.5) * dx[k]; }
 };
 
-// Integrates [a, b] (inside the region) cube by cube. Inside an axis-aligned cube the
-// parameters are linear in position, so every sample's trilinear value is exact.
-void march_region(const Ray& ray, double a, double b, const RegionMarch& R, const Shading& sh,
-                  Accum& acc) {
+// Which cubes of a region are transparent under sh (Shading::skip), one bit each: decided
+// once per cube per pass instead of once per ray crossing.
+void transparent_cubes(const RegionMarch& R, const Shading& sh, std::vector<uint64_t>& bits) {
+    const IndexBox cubes{R.clo, R.chi};
+    bits.assign(static_cast<size_t>((cubes.num_cells() + 63) / 64), 0);
+    const int64_t sx = R.stride[1], sxy = R.stride[2];
+    int64_t n = 0;
+    double v[8];
+    for (int64_t k = R.clo[2]; k <= R.chi[2]; ++k) {
+        for (int64_t j = R.clo[1]; j <= R.chi[1]; ++j) {
+            const double* d =
+                R.data + (R.clo[0] - R.blo[0]) + sx * (j - R.blo[1]) + sxy * (k - R.blo[2]);
+            for (int64_t i = R.clo[0]; i <= R.chi[0]; ++i, ++d, ++n) {
+                v[0] = d[0];
+                v[1] = d[1];
+                v[2] = d[sx];
+                v[3] = d[sx + 1];
+                v[4] = d[sxy];
+                v[5] = d[sxy + 1];
+                v[6] = d[sxy + sx];
+                v[7] = d[sxy + sx + 1];
+                if (sh.skip(v)) bits[static_cast<size_t>(n >> 6)] |= uint64_t{1} << (n & 63);
+            }
+        }
+    }
+}
+
+// Integrates [a, b] (inside the region) cube by cube; returns the cubes crossed. Inside
+// an axis-aligned cube the parameters are linear in position, so every sample's
+// trilinear value is exact.
+uint64_t march_region(const Ray& ray, double a, double b, const RegionMarch& R, const Shading& sh,
+                      Accum& acc) {
     Index3 c;
     double tn[3];
     int step[3];
@@ -74,13 +104,16 @@ void march_region(const Ray& ray, double a, double b, const RegionMarch& R, cons
     }
     int64_t base =
         (c[0] - R.blo[0]) + R.stride[1] * (c[1] - R.blo[1]) + R.stride[2] * (c[2] - R.blo[2]);
+    int64_t cube =
+        (c[0] - R.clo[0]) + R.cstride[1] * (c[1] - R.clo[1]) + R.cstride[2] * (c[2] - R.clo[2]);
     const int64_t sx = R.stride[1], sxy = R.stride[2];
     double t = a;
     double v[8];
+    uint64_t crossed = 0;
     for (;;) {
         const int m = tn[0] <= tn[1] ? (tn[0] <= tn[2] ? 0 : 2) : (tn[1] <= tn[2] ? 1 : 2);
         const double te = std::min(tn[m], b);
-        if (te > t) {
+        if (te > t && !(R.clear[cube >> 6] >> (cube & 63) & 1)) {
             const double* d = R.data + base;
             v[0] = d[0];
             v[1] = d[1];
@@ -92,14 +125,37 @@ void march_region(const Ray& ray, double a, double b, const RegionMarch& R, cons
             v[7] = d[sxy + sx + 1];
             const Vec3 lo{R.coord(0, c[0]), R.coord(1, c[1]), R.coord(2, c[2])};
             integrate_box(ray, t, te, lo, R.inv, v, sh, acc);
+        }
+        if (te > t) {
+            ++crossed;
             t = te;
         }
         if (!(tn[m] < b)) break;
         c[m] += step[m];
         if (c[m] < R.clo[m] || c[m] > R.chi[m]) break;
         base += step[m] * R.stride[m];
+        cube += step[m] * R.cstride[m];
         tn[m] = (R.coord(m, step[m] > 0 ? c[m] + 1 : c[m]) - ray.o[m]) * ray.invd[m];
     }
+    return crossed;
+}
+
+RegionMarch region_march(const Hierarchy& h, const RegularRegion& r) {
+    const Level& lev = h.level(r.level);
+    const IndexBox& box = lev.boxes[static_cast<size_t>(r.box)];
+    const int64_t nx = box.extent(0), nxy = box.extent(0) * box.extent(1);
+    RegionMarch rc;
+    rc.data = h.box_data(r.level, r.box);
+    rc.clear = nullptr;
+    rc.blo = box.lo;
+    rc.stride = {1, nx, nxy};
+    rc.clo = r.cubes.lo;
+    rc.chi = r.cubes.hi;
+    rc.cstride = {1, r.cubes.extent(0), r.cubes.extent(0) * r.cubes.extent(1)};
+    rc.org = h.origin();
+    rc.dx = lev.dx;
+    rc.inv = {1.0 / lev.dx[0], 1.0 / lev.dx[1], 1.0 / lev.dx[2]};
+    return rc;
 }
 
 }  // namespace
@@ -126,6 +182,7 @@ struct Renderer::TileScratch {
     std::vector<char> real;
     size_t max_segs = 0;
     const std::vector<HoleInfo>* hole_table = nullptr;
+    const std::vector<std::vector<uint64_t>>* clear_table = nullptr;  // per item
 };
 
 Renderer::Renderer(const Mesh& mesh, const Camera& camera, const TransferFunction& tf,
@@ -147,6 +204,18 @@ Renderer::Renderer(const Mesh& mesh, const Camera& camera, const TransferFunctio
     finest_ = 0;
     for (const auto& r : mesh_.regular_regions()) finest_ = std::max(finest_, r.level);
     for (const auto& c : mesh_.explicit_cells()) finest_ = std::max(finest_, int(c.level));
+}
+
+Shading Renderer::shading_for(int level) const {
+    Shading sh;
+    sh.tf = &tf_;
+    sh.samples = settings_.samples_per_cell;
+    sh.mapping = settings_.mapping;
+    sh.inv_unit = 1.0 / tf_.unit();
+    const size_t l = static_cast<size_t>(level);
+    sh.style = l < settings_.levels.size() ? settings_.levels[l] : LevelStyle{};
+    sh.plain_style = sh.style.opacity == 1.0 && sh.style.saturation == 1.0;
+    return sh;
 }
 
 std::vector<int> Renderer::pass_levels(int pass) const {
@@ -225,7 +294,9 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
         holes.resize(n);
     }
 
-    // 2. Screen bounds (parallel over chunks of items).
+    // 2. Screen bounds, and the transparent cubes of each region (parallel over chunks
+    // of items).
+    std::vector<std::vector<uint64_t>> clear(items.size());
     const size_t chunk = 4096;
     const size_t nchunks = (items.size() + chunk - 1) / chunk;
     parallel_for(nchunks, settings_.threads, [&](size_t ci, int) {
@@ -235,6 +306,7 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
             Item& it = items[k];
             if (it.kind == kRegion) {
                 const RegularRegion& r = regions[it.index];
+                transparent_cubes(region_march(h, r), shading_for(r.level), clear[k]);
                 box_corners(h.cell_centre(r.level, r.cubes.lo),
                             h.cell_centre(r.level, plus1(r.cubes.hi)), pts);
                 for (uint32_t j = it.hole_begin; j < it.hole_end; ++j) {
@@ -304,7 +376,10 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     const int nthreads = resolve_threads(settings_.threads);
     std::vector<TileScratch> scratch(static_cast<size_t>(nthreads));
     std::vector<PassStats> wstats(static_cast<size_t>(nthreads));
-    for (auto& s : scratch) s.hole_table = &holes;
+    for (auto& s : scratch) {
+        s.hole_table = &holes;
+        s.clear_table = &clear;
+    }
     std::atomic<size_t> done{0};
     if (control) control->progress = 0.0;
     auto stop = [control]() { return control && control->cancel.load(); };
@@ -322,6 +397,7 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     for (size_t w = 0; w < wstats.size(); ++w) {
         st.unchained_pixels += wstats[w].unchained_pixels;
         st.segments += wstats[w].segments;
+        st.cell_crossings += wstats[w].cell_crossings;
         // Two buffers per thread: the segments and their bucketed copy.
         st.peak_segment_bytes += 2 * scratch[w].max_segs * sizeof(Segment);
     }
@@ -438,16 +514,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
     const std::vector<HoleInfo>& hole_table = *sc.hole_table;
 
     Shading shading;
-    shading.tf = &tf_;
-    shading.samples = settings_.samples_per_cell;
-    shading.mapping = settings_.mapping;
-    shading.inv_unit = 1.0 / tf_.unit();
-    auto set_level = [&](int l) {
-        shading.style = static_cast<size_t>(l) < settings_.levels.size()
-                            ? settings_.levels[static_cast<size_t>(l)]
-                            : LevelStyle{};
-        shading.plain_style = shading.style.opacity == 1.0 && shading.style.saturation == 1.0;
-    };
+    uint64_t crossings = 0;
     uint32_t cur_item = 0;
     auto push = [&](uint32_t pixel, double t0, double t1, const Accum& acc) {
         Segment s;
@@ -482,25 +549,12 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
         const int x0 = std::max(it.x0, px0), x1 = std::min(it.x1, px1);
         const int y0 = std::max(it.y0, py0), y1 = std::min(it.y1, py1);
         if (x0 > x1 || y0 > y1) continue;
-        set_level(it.level);
+        shading = shading_for(it.level);
         if (it.kind == kRegion) {
             const RegularRegion& r = regions[it.index];
-            const int l = r.level;
-            const Level& lev = h.level(l);
-            const IndexBox& box = lev.boxes[static_cast<size_t>(r.box)];
-            const double* data = h.box_data(l, r.box);
-            const int64_t nx = box.extent(0), nxy = box.extent(0) * box.extent(1);
-            const LatticeBox rbox = lattice_box(h, l, r.cubes.lo, plus1(r.cubes.hi));
-            const Vec3 inv{1.0 / lev.dx[0], 1.0 / lev.dx[1], 1.0 / lev.dx[2]};
-            RegionMarch rc;
-            rc.data = data;
-            rc.blo = box.lo;
-            rc.stride = {1, nx, nxy};
-            rc.clo = r.cubes.lo;
-            rc.chi = r.cubes.hi;
-            rc.org = h.origin();
-            rc.dx = lev.dx;
-            rc.inv = inv;
+            const LatticeBox rbox = lattice_box(h, r.level, r.cubes.lo, plus1(r.cubes.hi));
+            RegionMarch rc = region_march(h, r);
+            rc.clear = (*sc.clear_table)[bin[bi]].data();
             // Holes that can touch this tile's part of the region.
             sc.holes.clear();
             for (uint32_t j = it.hole_begin; j < it.hole_end; ++j) {
@@ -534,7 +588,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                         if (cur < run_end) {
                             Accum acc;
                             const double a = cur, b = run_end;
-                            march_region(ray, a, b, rc, shading, acc);
+                            crossings += march_region(ray, a, b, rc, shading, acc);
                             push(pix, a, b, acc);
                         }
                         if (ci >= sc.cuts.size()) break;
@@ -551,6 +605,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
             const Vec3& lo = cbox.wlo;
             const Vec3& hi = cbox.whi;
             const Vec3 inv{1.0 / (hi[0] - lo[0]), 1.0 / (hi[1] - lo[1]), 1.0 / (hi[2] - lo[2])};
+            const bool transparent = shading.skip(cc.value.data());
             for (int y = y0; y <= y1; ++y) {
                 for (int x = x0; x <= x1; ++x) {
                     const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
@@ -558,7 +613,9 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                     double ta, tb;
                     if (!box_interval(pix, ray, cbox, ta, tb)) continue;
                     Accum acc;
-                    integrate_box(ray, ta, tb, lo, inv, cc.value.data(), shading, acc);
+                    ++crossings;
+                    if (!transparent)
+                        integrate_box(ray, ta, tb, lo, inv, cc.value.data(), shading, acc);
                     push(pix, ta, tb, acc);
                 }
             }
@@ -566,6 +623,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
             const CellCorners cc = mesh_.corners(cells[it.index]);
             const CellGeometry geo{cc.position.data(), cc.vertex.data()};
             const CellTriangles tris = triangulate_cell(geo);
+            const bool transparent = shading.skip(cc.value.data());
             CellHit hits[6];
             // A padded bounding box rejects most rays of the screen box cheaply; the
             // padding keeps it conservative, so the exact test alone decides.
@@ -611,7 +669,11 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                             hit.t1 = ray.tmax;
                         }
                         Accum acc;
-                        integrate_cell(ray, hit, cc.position.data(), cc.value.data(), shading, acc);
+                        ++crossings;
+                        if (!transparent) {
+                            integrate_cell(ray, hit, cc.position.data(), cc.value.data(), shading,
+                                           acc);
+                        }
                         push(pix, hit.t0, hit.t1, acc);
                     }
                 }
@@ -644,6 +706,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
     }
     sc.max_segs = std::max(sc.max_segs, sc.segs.size());
     stats.segments += sc.segs.size();
+    stats.cell_crossings += crossings;
 
     const auto& bg = settings_.background;
     size_t i = 0;

@@ -50,6 +50,7 @@ struct PassStats {
     // pass's coarsest level (the region its cells must tile).
     uint64_t unchained_pixels = 0;
     uint64_t segments = 0;            // segments created
+    uint64_t cell_crossings = 0;      // ray-cell crossings (transparent cells included)
     uint64_t cells_projected = 0;     // cells (regular cubes + explicit cells) on screen
     uint64_t regions = 0;             // regular regions on screen
     uint64_t explicit_cells = 0;      // explicit cells on screen
@@ -85,6 +86,7 @@ class Renderer {
                      int tile_x, int tile_y, int pass, TileScratch& scratch, float* image,
                      PassStats& stats, std::vector<Segment>* debug) const;
     bool inside_dual(int level, const Vec3& p) const;
+    Shading shading_for(int level) const;
     bool chained(TileScratch& sc, size_t b, size_t e, const Ray& ray, int level) const;
 
     const Mesh& mesh_;
