@@ -47,14 +47,15 @@ def main() -> None:
     camera = amrstitch.Camera.look_at(eye, c, (0, 0, 1), 35, 1920, 1080)
     print(f"1920x1080, AMRClaw frame 3, top-down, threads={threads or 'all'}")
     print(f"hierarchy {h.memory_bytes / 1e6:.2f} MB, mesh {mesh.memory_bytes / 1e6:.2f} MB")
-    print("levels | seconds | segments | peak segment MB | bins MB | unchained")
-    for p in amrstitch.render(mesh, camera, tf, threads=threads):
-        s = p.stats
-        print(
-            f"{p.levels} | {s['seconds']:.2f} | {s['segments']} | "
-            f"{s['peak_segment_bytes'] / 1e6:.2f} | {s['bin_bytes'] / 1e6:.2f} | "
-            f"{s['unchained_pixels']}"
-        )
+    print("check | levels | seconds | segments | peak segment MB | bins MB | unchained")
+    for check in (True, False):  # checked: every cell projected, the most segments
+        for p in amrstitch.render(mesh, camera, tf, threads=threads, check_watertight=check):
+            s = p.stats
+            print(
+                f"{check} | {p.levels} | {s['seconds']:.2f} | {s['segments']} | "
+                f"{s['peak_segment_bytes'] / 1e6:.2f} | {s['bin_bytes'] / 1e6:.2f} | "
+                f"{s['unchained_pixels']}"
+            )
     rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     print(f"peak RSS growth {(rss1 - rss0) / 1024:.0f} MB (each float32 RGBA image is 33 MB)")
 

@@ -42,7 +42,7 @@ def test_dataset_chains_in_every_pass(name):
     }
     for cname, cam in cams.items():
         for order in ("top-down", "bottom-up"):
-            passes = list(amrstitch.render(mesh, cam, tf, order=order))
+            passes = list(amrstitch.render(mesh, cam, tf, order=order, check_watertight=True))
             assert len(passes) == h.num_levels
             for p in passes:
                 assert p.stats["unchained_pixels"] == 0, (name, cname, order, p.levels)
@@ -52,3 +52,33 @@ def test_dataset_chains_in_every_pass(name):
             else:
                 np.testing.assert_allclose(passes[-1].image, final, atol=1e-5)
         assert final[..., 3].max() > 0.05
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_culling_transparent_cells_changes_no_pixel(name):
+    # Without the watertight check, cells transparent under the transfer function are
+    # not projected: every pass must equal the checked render bit for bit.
+    h = amrstitch.load(DATA / name)
+    mesh = amrstitch.Mesh(h)
+    lo, hi = dual_box(h)
+    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    v0, v1 = h.value_range
+    # Opacity 0 over the lower 40 % of the range: most cells of these files are there.
+    rgba = np.array(
+        [[0, 0, 1, 0.0], [0, 0, 1, 0.0], [0, 1, 0, 0.0], [0, 1, 0, 0.4], [1, 0, 0, 0.9]]
+    )
+    tf = amrstitch.TransferFunction(rgba, v0, v1, unit=ext / 10)
+    cam = amrstitch.Camera.look_at(c + np.array([1.3, -1.7, 1.1]) * ext, c, (0, 0, 1), 35, 48, 48)
+    culled_any = False
+    for order in ("top-down", "bottom-up"):
+        fast = list(amrstitch.render(mesh, cam, tf, order=order))
+        checked = list(amrstitch.render(mesh, cam, tf, order=order, check_watertight=True))
+        for f, k in zip(fast, checked, strict=True):
+            assert np.array_equal(f.image, k.image), (name, order, f.levels)
+            assert f.stats["unchained_pixels"] is None and k.stats["unchained_pixels"] == 0
+            assert k.stats["culled_cells"] == 0
+            assert f.stats["segments"] <= k.stats["segments"]
+            culled_any |= f.stats["culled_cells"] > 0
+    # plt_eb_3d's zero-valued cells (inside the embedded boundary) all sit in regions
+    # that also hold visible cells, so nothing there can be culled whole.
+    assert culled_any == (name != "amrex/plt_eb_3d")

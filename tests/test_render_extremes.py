@@ -69,7 +69,7 @@ def test_cell_size_invariance(scale):
         eye = c + np.array([-1.2, -1.5, -1.9]) * ext
         cam = amrstitch.Camera.look_at(eye, c, (0, 0, 1), 30, 24, 24)
         tf = amrstitch.TransferFunction(rgba, 0.0, 1.0, unit=unit)
-        out = amrstitch.render_image(amrstitch.Mesh(h), cam, tf)
+        out = amrstitch.render_image(amrstitch.Mesh(h), cam, tf, check_watertight=True)
         assert out.stats["unchained_pixels"] == 0
         imgs.append(out.image)
     assert imgs[0][..., 3].max() > 0.5
@@ -85,7 +85,7 @@ def test_huge_value_range_log_scale():
     ]
     h = amrstitch.Hierarchy.from_arrays((0, 0, 0), 1.0, [2], boxes)
     tf = ramp_tf(1e-30, 1e30, scale="log")
-    out = amrstitch.render_image(amrstitch.Mesh(h), view(h), tf)
+    out = amrstitch.render_image(amrstitch.Mesh(h), view(h), tf, check_watertight=True)
     check_image(out.image)
     assert out.image[..., 3].max() > 0.1 and out.stats["unchained_pixels"] == 0
 
@@ -116,7 +116,7 @@ def test_camera_inside_volume():
     mesh = amrstitch.Mesh(h)
     cam = view(h, inside=True)
     a = 0.3
-    out = amrstitch.render_image(mesh, cam, constant_tf(a))
+    out = amrstitch.render_image(mesh, cam, constant_tf(a), check_watertight=True)
     check_image(out.image)
     assert out.stats["unchained_pixels"] == 0
     # Uniform field: alpha from the distance between the eye and the dual box's far side.
@@ -141,7 +141,7 @@ def test_grazing_rays_along_faces():
     for shift in (0.0, 0.125):
         c = (4 + shift, 4 + shift, 4)
         cam = amrstitch.Camera.orthographic(c + np.array([0, 0, 40]), c, (0, 1, 0), 8.0, 32, 32)
-        out = amrstitch.render_image(mesh, cam, constant_tf(a))
+        out = amrstitch.render_image(mesh, cam, constant_tf(a), check_watertight=True)
         assert out.stats["unchained_pixels"] == 0
         centres = (np.arange(32) + 0.5) / 32 * 8 - 4
         x = c[0] + centres
@@ -166,7 +166,7 @@ def test_near_and_far_planes_clip_inside_the_volume():
     cam = amrstitch.Camera.from_matrices(base.world_to_camera, proj, 20, 20)
     assert cam.near == pytest.approx(n) and cam.far == pytest.approx(f)
     a = 0.3
-    out = amrstitch.render_image(mesh, cam, constant_tf(a))
+    out = amrstitch.render_image(mesh, cam, constant_tf(a), check_watertight=True)
     assert out.stats["unchained_pixels"] == 0
     expect = 1 - (1 - a) ** chord_lengths(cam, lo, hi)
     np.testing.assert_allclose(out.image[..., 3], expect, atol=2e-6)

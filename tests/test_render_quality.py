@@ -31,7 +31,7 @@ def rmse(a, b):
 
 def test_error_falls_with_samples_per_cell():
     mesh, cam, tf = setup()
-    ref = amrstitch.render_image(mesh, cam, tf, quality="reference")
+    ref = amrstitch.render_image(mesh, cam, tf, quality="reference", check_watertight=True)
     assert ref.stats["unchained_pixels"] == 0
     errors = []
     for n in (1, 2, 4, 8, 16):

@@ -70,7 +70,7 @@ def test_uniform_field_is_exact_and_chained(name):
     lo, hi = dual_box(h)
     for cname, cam in cameras(lo, hi).items():
         for order in ("top-down", "bottom-up"):
-            passes = list(amrstitch.render(mesh, cam, tf, order=order))
+            passes = list(amrstitch.render(mesh, cam, tf, order=order, check_watertight=True))
             for p in passes:
                 assert p.stats["unchained_pixels"] == 0, (name, cname, order, p.levels)
         img = passes[-1].image
@@ -88,7 +88,7 @@ def test_random_field_chained_every_pass(name):
     lo, hi = dual_box(h)
     for cname, cam in cameras(lo, hi, size=20).items():
         for order in ("top-down", "bottom-up"):
-            for p in amrstitch.render(mesh, cam, ramp_tf(), order=order):
+            for p in amrstitch.render(mesh, cam, ramp_tf(), order=order, check_watertight=True):
                 assert p.stats["unchained_pixels"] == 0, (name, cname, order, p.levels)
                 assert p.stats["segments"] > 0
 
@@ -99,7 +99,7 @@ def test_ten_levels():
     lo, hi = dual_box(h)
     c = (lo + hi) / 2
     cam = amrstitch.Camera.look_at(c + (-9, -13, -17), c, (0, 0, 1), 30, 24, 24)
-    passes = list(amrstitch.render(mesh, cam, constant_tf(A)))
+    passes = list(amrstitch.render(mesh, cam, constant_tf(A), check_watertight=True))
     assert [p.levels for p in passes][-1] == tuple(range(10))
     for p in passes:
         assert p.stats["unchained_pixels"] == 0
@@ -117,7 +117,7 @@ def test_mesh_cases_chained(name):
     mesh = amrstitch.Mesh(h)
     lo, hi = dual_box(h)
     for cname, cam in cameras(lo, hi, size=20).items():
-        passes = list(amrstitch.render(mesh, cam, constant_tf(A)))
+        passes = list(amrstitch.render(mesh, cam, constant_tf(A), check_watertight=True))
         for p in passes:
             assert p.stats["unchained_pixels"] == 0, (name, cname, p.levels)
         if uniform:

@@ -54,6 +54,7 @@ def render(
     background: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
     tile_size: int = 32,
     progressive: bool = True,
+    check_watertight: bool = False,
 ) -> Iterator[RenderPass]:
     """Render the mesh level by level; returns an iterator of RenderPass.
 
@@ -65,6 +66,11 @@ def render(
     quality="reference" means samples_per_cell=REFERENCE_SAMPLES and mapping="exact".
     threads=0 uses every core. background: premultiplied RGBA behind the volume.
     progressive=False computes only the last (complete) pass.
+    check_watertight=True also projects the cells that are transparent under ``tf`` and
+    checks that every pixel's ray segments chain into one: ``stats["unchained_pixels"]``
+    counts the pixels that do not (it is None when unchecked). The image is the same bit
+    for bit either way; the check costs time (for example 1.4x on the shared AMRClaw
+    frame 3, see bench/TRADEOFF.md).
     """
     if quality is not None:
         if quality != "reference":
@@ -84,6 +90,7 @@ def render(
         threads=int(threads),
         tile_size=int(tile_size),
         background=bg,
+        check_watertight=bool(check_watertight),
     )
     first = 0 if progressive else renderer.num_passes - 1
     return _passes(renderer, mesh, control, first)

@@ -15,8 +15,9 @@ RenderSettings make_settings(const std::vector<double>& opacity,
                              const std::vector<double>& saturation, const std::string& order,
                              int samples, const std::string& mapping, int threads, int tile_size,
                              const std::vector<double>& background,
-                             const std::vector<int>& debug_pixel) {
+                             const std::vector<int>& debug_pixel, bool check_watertight) {
     RenderSettings s;
+    s.check_watertight = check_watertight;
     if (debug_pixel.size() == 2) {
         s.debug_x = debug_pixel[0];
         s.debug_y = debug_pixel[1];
@@ -51,12 +52,15 @@ RenderSettings make_settings(const std::vector<double>& opacity,
 
 py::dict stats_dict(const PassStats& s) {
     py::dict d;
-    d["unchained_pixels"] = s.unchained_pixels;
+    // Not counted unless checked: None rather than a 0 nobody verified.
+    d["unchained_pixels"] =
+        s.watertight_checked ? py::object(py::int_(s.unchained_pixels)) : py::object(py::none());
     d["segments"] = s.segments;
     d["cell_crossings"] = s.cell_crossings;
     d["cells_projected"] = s.cells_projected;
     d["regions"] = s.regions;
     d["explicit_cells"] = s.explicit_cells;
+    d["culled_cells"] = s.culled_cells;
     d["peak_segment_bytes"] = s.peak_segment_bytes;
     d["bin_bytes"] = s.bin_bytes;
     d["seconds"] = s.seconds;
@@ -83,18 +87,19 @@ and `cancelled` is True.
                          const std::vector<double>& opacity, const std::vector<double>& saturation,
                          const std::string& order, int samples, const std::string& mapping,
                          int threads, int tile_size, const std::vector<double>& background,
-                         const std::vector<int>& debug_pixel) {
+                         const std::vector<int>& debug_pixel, bool check_watertight) {
                  return std::make_unique<Renderer>(
                      mesh, camera, tf,
                      make_settings(opacity, saturation, order, samples, mapping, threads, tile_size,
-                                   background, debug_pixel));
+                                   background, debug_pixel, check_watertight));
              }),
              py::arg("mesh"), py::arg("camera"), py::arg("tf"),
              py::arg("level_opacity") = std::vector<double>{},
              py::arg("level_saturation") = std::vector<double>{}, py::arg("order") = "top-down",
              py::arg("samples_per_cell") = 2, py::arg("mapping") = "linear", py::arg("threads") = 0,
              py::arg("tile_size") = 32, py::arg("background") = std::vector<double>{0, 0, 0, 0},
-             py::arg("debug_pixel") = std::vector<int>{}, py::keep_alive<1, 2>())
+             py::arg("debug_pixel") = std::vector<int>{}, py::arg("check_watertight") = false,
+             py::keep_alive<1, 2>())
         .def_property_readonly("num_passes", &Renderer::num_passes)
         .def("pass_levels", &Renderer::pass_levels, py::arg("index"))
         .def(

@@ -140,6 +140,14 @@ uint64_t march_region(const Ray& ray, double a, double b, const RegionMarch& R, 
     return crossed;
 }
 
+bool all_set(const std::vector<uint64_t>& bits, int64_t n) {
+    for (int64_t w = 0; w < n / 64; ++w) {
+        if (bits[static_cast<size_t>(w)] != ~uint64_t{0}) return false;
+    }
+    const int64_t rest = n % 64;
+    return rest == 0 || bits[static_cast<size_t>(n / 64)] == (uint64_t{1} << rest) - 1;
+}
+
 RegionMarch region_march(const Hierarchy& h, const RegularRegion& r) {
     const Level& lev = h.level(r.level);
     const IndexBox& box = lev.boxes[static_cast<size_t>(r.box)];
@@ -164,6 +172,7 @@ struct Renderer::Item {
     uint32_t index = 0;
     uint8_t kind = kRegion;
     bool skip_holes = false;
+    bool culled = false;  // transparent, not projected (x1 < x0 too)
     int16_t level = 0;
     int x0 = 0, y0 = 0, x1 = -1, y1 = -1;
     uint32_t hole_begin = 0, hole_end = 0;
@@ -307,6 +316,10 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
             if (it.kind == kRegion) {
                 const RegularRegion& r = regions[it.index];
                 transparent_cubes(region_march(h, r), shading_for(r.level), clear[k]);
+                if (!settings_.check_watertight && all_set(clear[k], r.cubes.num_cells())) {
+                    it.culled = true;
+                    continue;
+                }
                 box_corners(h.cell_centre(r.level, r.cubes.lo),
                             h.cell_centre(r.level, plus1(r.cubes.hi)), pts);
                 for (uint32_t j = it.hole_begin; j < it.hole_end; ++j) {
@@ -322,6 +335,10 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
                 }
             } else {
                 const CellCorners cc = mesh_.corners(cells[it.index]);
+                if (!settings_.check_watertight && shading_for(it.level).skip(cc.value.data())) {
+                    it.culled = true;
+                    continue;
+                }
                 for (int c = 0; c < 8; ++c) pts[c] = cc.position[c];
             }
             if (!camera_.pixel_bounds(pts, 8, it.x0, it.y0, it.x1, it.y1)) {
@@ -338,6 +355,11 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     std::vector<uint64_t> start_of(ntiles + 1, 0);
     PassStats& st = result.stats;
     for (const Item& it : items) {
+        if (it.culled) {
+            st.culled_cells +=
+                it.kind == kRegion ? static_cast<uint64_t>(regions[it.index].cubes.num_cells()) : 1;
+            continue;
+        }
         if (it.x0 > it.x1) continue;
         if (it.kind == kRegion) {
             const RegularRegion& r = regions[it.index];
@@ -401,6 +423,7 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
         // Two buffers per thread: the segments and their bucketed copy.
         st.peak_segment_bytes += 2 * scratch[w].max_segs * sizeof(Segment);
     }
+    st.watertight_checked = settings_.check_watertight;
     result.complete = done.load() == ntiles;
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
@@ -516,7 +539,12 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
     Shading shading;
     uint64_t crossings = 0;
     uint32_t cur_item = 0;
+    const bool check = settings_.check_watertight;
     auto push = [&](uint32_t pixel, double t0, double t1, const Accum& acc) {
+        // Without the chain check a segment that carries nothing is not needed.
+        if (!check && acc.T == 1.0 && acc.E[0] == 0.0 && acc.E[1] == 0.0 && acc.E[2] == 0.0) {
+            return;
+        }
         Segment s;
         s.t0 = t0;
         s.t1 = t1;
@@ -725,7 +753,8 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                 const Segment& s = sc.segs[i++];
                 acc.merge(s.T, s.E);
             }
-            const bool broken = i - first > 1 && !chained(sc, first, i, sc.rays[pix], check_level);
+            const bool broken =
+                check && i - first > 1 && !chained(sc, first, i, sc.rays[pix], check_level);
             if (broken) ++stats.unchained_pixels;
             float* out = image + (static_cast<size_t>(y) * W + x) * 4;
             out[0] = static_cast<float>(acc.E[0] + acc.T * bg[0]);

@@ -36,6 +36,11 @@ struct RenderSettings {
     int tile_size = 32;                            // pixels per tile side
     std::array<double, 4> background{0, 0, 0, 0};  // premultiplied RGBA behind the volume
     int debug_x = -1, debug_y = -1;  // copy this pixel's sorted segments into the result
+    // Project every cell, transparent ones too, and check per pixel that the segments
+    // chain (unchained_pixels). Off: cells and regions that are transparent under the
+    // transfer function are culled and segments that carry nothing are dropped; merging
+    // them is the identity (T = 1, E = 0), so the image is bit for bit the same.
+    bool check_watertight = false;
 };
 
 // Shared with a UI thread: cancel() stops a pass between tiles; progress is the
@@ -49,11 +54,13 @@ struct PassStats {
     // Pixels whose sorted segments overlap, or leave a gap inside the dual box of the
     // pass's coarsest level (the region its cells must tile).
     uint64_t unchained_pixels = 0;
+    bool watertight_checked = false;  // unchained_pixels is only counted when checked
     uint64_t segments = 0;            // segments created
     uint64_t cell_crossings = 0;      // ray-cell crossings (transparent cells included)
     uint64_t cells_projected = 0;     // cells (regular cubes + explicit cells) on screen
     uint64_t regions = 0;             // regular regions on screen
     uint64_t explicit_cells = 0;      // explicit cells on screen
+    uint64_t culled_cells = 0;        // transparent cells not projected (check off)
     uint64_t peak_segment_bytes = 0;  // segment buffers of all threads at their largest
     uint64_t bin_bytes = 0;           // tile bins
     double seconds = 0.0;
