@@ -87,26 +87,42 @@ def oblique_view(h: amrstitch.Hierarchy, w: int = 512, hp: int = 512) -> View:
 
 
 # ---------------------------------------------------------------------- transfer fn
-def make_tf(vmin: float, vmax: float, unit: float, alpha_max: float = 0.9, k: int = 64):
-    """A colour ramp (blue -> white -> orange) with opacity rising from 0 at the bottom
-    15 % of the range to alpha_max (opacity of a slab `unit` thick) at the top."""
-    s = np.linspace(0.0, 1.0, k)
+def make_tf(
+    vmin: float, vmax: float, unit: float, alpha_max: float = 0.9, k: int = 256, ramp_end=1.0
+):
+    """A colour ramp (blue -> white -> orange) with opacity rising from 0 at vmin to
+    alpha_max (opacity of a slab `unit` thick) at the fraction ramp_end of [vmin, vmax],
+    constant above."""
+    s = np.clip(np.linspace(0.0, 1.0, k) / ramp_end, 0, 1)
     rgba = np.empty((k, 4))
     rgba[:, 0] = np.clip(0.2 + 1.2 * s, 0, 1)
     rgba[:, 1] = np.clip(0.3 + 0.9 * s - 0.6 * s * s, 0, 1)
     rgba[:, 2] = np.clip(1.0 - 0.9 * s, 0, 1)
-    rgba[:, 3] = alpha_max * np.clip((s - 0.15) / 0.85, 0, 1) ** 1.5
+    rgba[:, 3] = alpha_max * s**1.5
     return amrstitch.TransferFunction(rgba, vmin, vmax, "linear", unit)
 
 
+def cell_values(h: amrstitch.Hierarchy) -> np.ndarray:
+    return np.concatenate(
+        [np.ravel(h.data(lev, b)) for lev in range(h.num_levels) for b in range(h.num_boxes(lev))]
+    )
+
+
 def tf_for(h: amrstitch.Hierarchy, alpha_max: float = 0.9) -> amrstitch.TransferFunction:
-    """make_tf over the data range, a little wider: yt's tables return 0 at and outside
-    their bounds (ours clamp), so no data value may sit on a bound."""
-    vmin, vmax = h.value_range
-    pad = 1e-3 * (vmax - vmin)
-    lo, hi = bounding_box(h)
-    unit = float(np.max(hi - lo))  # opacity per domain size: the same look at any scale
-    return make_tf(vmin - pad, vmax + pad, unit, alpha_max)
+    """make_tf placed on the data's distribution, as a user would: transparent up to the
+    median cell value, opacity rising to alpha_max at the 99.5th percentile. Its range
+    ends a little above the largest value, because yt's tables return 0 at and outside
+    their bounds where ours clamp; below the range both give alpha 0."""
+    vals = cell_values(h)
+    vals = vals[np.isfinite(vals)]
+    vmax = float(vals.max())
+    lo, top = (float(q) for q in np.percentile(vals, [50, 99.5]))
+    hi = vmax + 1e-3 * (vmax - float(vals.min()))
+    if not top > lo:
+        top = hi
+    box_lo, box_hi = bounding_box(h)
+    unit = float(np.max(box_hi - box_lo))  # opacity per domain size: same look at any scale
+    return make_tf(lo, hi, unit, alpha_max, ramp_end=(top - lo) / (hi - lo))
 
 
 def extinction_emission(tf: amrstitch.TransferFunction, values: np.ndarray):

@@ -57,6 +57,7 @@ py::dict stats_dict(const PassStats& s) {
         s.watertight_checked ? py::object(py::int_(s.unchained_pixels)) : py::object(py::none());
     d["segments"] = s.segments;
     d["cell_crossings"] = s.cell_crossings;
+    d["shaded_crossings"] = s.shaded_crossings;
     d["cells_projected"] = s.cells_projected;
     d["regions"] = s.regions;
     d["explicit_cells"] = s.explicit_cells;

@@ -69,11 +69,16 @@ void transparent_cubes(const RegionMarch& R, const Shading& sh, std::vector<uint
     }
 }
 
-// Integrates [a, b] (inside the region) cube by cube; returns the cubes crossed. Inside
+// Ray-cell crossings of one tile: all of them, and those that were not transparent.
+struct Crossings {
+    uint64_t all = 0, shaded = 0;
+};
+
+// Integrates [a, b] (inside the region) cube by cube, counting crossings. Inside
 // an axis-aligned cube the parameters are linear in position, so every sample's
 // trilinear value is exact.
-uint64_t march_region(const Ray& ray, double a, double b, const RegionMarch& R, const Shading& sh,
-                      Accum& acc) {
+void march_region(const Ray& ray, double a, double b, const RegionMarch& R, const Shading& sh,
+                  Accum& acc, Crossings& count) {
     Index3 c;
     double tn[3];
     int step[3];
@@ -109,7 +114,6 @@ uint64_t march_region(const Ray& ray, double a, double b, const RegionMarch& R, 
     const int64_t sx = R.stride[1], sxy = R.stride[2];
     double t = a;
     double v[8];
-    uint64_t crossed = 0;
     for (;;) {
         const int m = tn[0] <= tn[1] ? (tn[0] <= tn[2] ? 0 : 2) : (tn[1] <= tn[2] ? 1 : 2);
         const double te = std::min(tn[m], b);
@@ -125,9 +129,10 @@ uint64_t march_region(const Ray& ray, double a, double b, const RegionMarch& R, 
             v[7] = d[sxy + sx + 1];
             const Vec3 lo{R.coord(0, c[0]), R.coord(1, c[1]), R.coord(2, c[2])};
             integrate_box(ray, t, te, lo, R.inv, v, sh, acc);
+            ++count.shaded;
         }
         if (te > t) {
-            ++crossed;
+            ++count.all;
             t = te;
         }
         if (!(tn[m] < b)) break;
@@ -137,7 +142,6 @@ uint64_t march_region(const Ray& ray, double a, double b, const RegionMarch& R, 
         cube += step[m] * R.cstride[m];
         tn[m] = (R.coord(m, step[m] > 0 ? c[m] + 1 : c[m]) - ray.o[m]) * ray.invd[m];
     }
-    return crossed;
 }
 
 bool all_set(const std::vector<uint64_t>& bits, int64_t n) {
@@ -420,6 +424,7 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
         st.unchained_pixels += wstats[w].unchained_pixels;
         st.segments += wstats[w].segments;
         st.cell_crossings += wstats[w].cell_crossings;
+        st.shaded_crossings += wstats[w].shaded_crossings;
         // Two buffers per thread: the segments and their bucketed copy.
         st.peak_segment_bytes += 2 * scratch[w].max_segs * sizeof(Segment);
     }
@@ -537,7 +542,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
     const std::vector<HoleInfo>& hole_table = *sc.hole_table;
 
     Shading shading;
-    uint64_t crossings = 0;
+    Crossings crossings;
     uint32_t cur_item = 0;
     const bool check = settings_.check_watertight;
     auto push = [&](uint32_t pixel, double t0, double t1, const Accum& acc) {
@@ -616,7 +621,7 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                         if (cur < run_end) {
                             Accum acc;
                             const double a = cur, b = run_end;
-                            crossings += march_region(ray, a, b, rc, shading, acc);
+                            march_region(ray, a, b, rc, shading, acc, crossings);
                             push(pix, a, b, acc);
                         }
                         if (ci >= sc.cuts.size()) break;
@@ -641,9 +646,11 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                     double ta, tb;
                     if (!box_interval(pix, ray, cbox, ta, tb)) continue;
                     Accum acc;
-                    ++crossings;
-                    if (!transparent)
+                    ++crossings.all;
+                    if (!transparent) {
                         integrate_box(ray, ta, tb, lo, inv, cc.value.data(), shading, acc);
+                        ++crossings.shaded;
+                    }
                     push(pix, ta, tb, acc);
                 }
             }
@@ -697,10 +704,11 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                             hit.t1 = ray.tmax;
                         }
                         Accum acc;
-                        ++crossings;
+                        ++crossings.all;
                         if (!transparent) {
                             integrate_cell(ray, hit, cc.position.data(), cc.value.data(), shading,
                                            acc);
+                            ++crossings.shaded;
                         }
                         push(pix, hit.t0, hit.t1, acc);
                     }
@@ -734,7 +742,8 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
     }
     sc.max_segs = std::max(sc.max_segs, sc.segs.size());
     stats.segments += sc.segs.size();
-    stats.cell_crossings += crossings;
+    stats.cell_crossings += crossings.all;
+    stats.shaded_crossings += crossings.shaded;
 
     const auto& bg = settings_.background;
     size_t i = 0;

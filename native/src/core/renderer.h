@@ -57,6 +57,7 @@ struct PassStats {
     bool watertight_checked = false;  // unchained_pixels is only counted when checked
     uint64_t segments = 0;            // segments created
     uint64_t cell_crossings = 0;      // ray-cell crossings (transparent cells included)
+    uint64_t shaded_crossings = 0;    // of those, the ones sampled (not transparent)
     uint64_t cells_projected = 0;     // cells (regular cubes + explicit cells) on screen
     uint64_t regions = 0;             // regular regions on screen
     uint64_t explicit_cells = 0;      // explicit cells on screen
