@@ -42,13 +42,21 @@ def amrstitch_timers(mesh, view, tf, threads: int) -> dict:
     def full():  # the complete image alone (render_image: progressive=False)
         return amrstitch.render_image(mesh, cam, tf, threads=threads)
 
+    def full_spc1():  # one sample per cell crossing: the cheapest complete image
+        return amrstitch.render_image(mesh, cam, tf, threads=threads, samples_per_cell=1)
+
     def level0():  # the first pass of a progressive render: level 0 only
         return next(iter(amrstitch.render(mesh, cam, tf, threads=threads)))
 
     def all_passes():  # every progressive pass up to the complete image
         return list(amrstitch.render(mesh, cam, tf, threads=threads))
 
-    return {"ours full": full, "ours level-0 pass": level0, "ours all passes": all_passes}
+    return {
+        "ours full": full,
+        "ours full spc 1": full_spc1,
+        "ours level-0 pass": level0,
+        "ours all passes": all_passes,
+    }
 
 
 def speed(threads: int, runs: int, size: int, tmp: Path) -> list[dict]:
@@ -65,6 +73,9 @@ def speed(threads: int, runs: int, size: int, tmp: Path) -> list[dict]:
         mesh_s = time.perf_counter() - t
         fns = amrstitch_timers(mesh, view, tf, threads)
         setup = {"ours Mesh": mesh_s}
+        # Image errors against our converged reference (RMSE, max over premultiplied RGBA).
+        ref = amrstitch.render_image(mesh, view.camera(), tf, quality="reference").image
+        err = {k: common.errors(fns[k]().image, ref) for k in ("ours full", "ours full spc 1")}
         for ghost in (False, True):
             key = "yt ghost" if ghost else "yt no-ghost"
             yv = common.YtView(plotfile, field, view, tf, ghost, threads)
@@ -72,6 +83,7 @@ def speed(threads: int, runs: int, size: int, tmp: Path) -> list[dict]:
             yv.build()
             setup[key + " setup"] = time.perf_counter() - t
             fns[key] = yv.render_raw
+            err[key] = common.errors(yv.render(), ref)
         for fn in fns.values():  # warm-up (first calls allocate, page in)
             fn()
         raw = common.interleaved_times(fns, runs)
@@ -89,6 +101,8 @@ def speed(threads: int, runs: int, size: int, tmp: Path) -> list[dict]:
                 **low,
                 **setup,
                 pass_seconds=passes,
+                errors=err,
+                alpha_mean=float(ref[..., 3].mean()),
             )
         )
     return rows
@@ -97,15 +111,21 @@ def speed(threads: int, runs: int, size: int, tmp: Path) -> list[dict]:
 def print_speed(rows: list[dict], threads: int, runs: int, size: int) -> None:
     print(f"\n== speed: {size}x{size}, threads={threads}, median of {runs} interleaved runs ==")
     for r in rows:
-        print(f"\n{r['case']}: {r['cells']} cells, {r['levels']} levels")
+        print(
+            f"\n{r['case']}: {r['cells']} cells, {r['levels']} levels, "
+            f"mean alpha of the image {r['alpha_mean']:.3f}"
+        )
         for k in (
             "ours full",
+            "ours full spc 1",
             "ours level-0 pass",
             "ours all passes",
             "yt no-ghost",
             "yt ghost",
         ):
-            print(f"  {k:<22} {r[k] * 1e3:9.1f} ms  (min {r[k + ' min'] * 1e3:9.1f} ms)")
+            e = r["errors"].get(k)
+            e_s = f"  vs reference RMSE {e[0]:.2e} max {e[1]:.2e}" if e else ""
+            print(f"  {k:<22} {r[k] * 1e3:9.1f} ms  (min {r[k + ' min'] * 1e3:9.1f} ms){e_s}")
         print(f"  per-pass seconds (stats): {[round(s * 1e3, 1) for s in r['pass_seconds']]} ms")
         print(
             f"  setup: ours Mesh {r['ours Mesh'] * 1e3:.1f} ms, yt no-ghost "
@@ -113,10 +133,15 @@ def print_speed(rows: list[dict], threads: int, runs: int, size: int) -> None:
             f"{r['yt ghost setup'] * 1e3:.1f} ms"
         )
         for y in ("yt no-ghost", "yt ghost"):
-            print(
-                f"  ratio {y:<11} / ours full : {r[y] / r['ours full']:7.1f}x median, "
-                f"{r[y + ' min'] / r['ours full min']:.1f}x min"
-            )
+            for ours in ("ours full", "ours full spc 1"):
+                no_worse = all(
+                    a <= b for a, b in zip(r["errors"][ours], r["errors"][y], strict=True)
+                )
+                print(
+                    f"  ratio {y:<11} / {ours:<15}: {r[y] / r[ours]:7.1f}x median, "
+                    f"{r[y + ' min'] / r[ours + ' min']:.1f}x min"
+                    f"{'  (error no worse than yt)' if no_worse else ''}"
+                )
         print(
             f"  ratio incl. setup (yt ghost)  : "
             f"{(r['yt ghost'] + r['yt ghost setup']) / (r['ours full'] + r['ours Mesh']):7.1f}x"
@@ -147,6 +172,9 @@ def accuracy(threads: int, runs: int, size: int, tmp: Path) -> dict:
     fns = {
         "ours default (spc 2, linear)": lambda: amrstitch.render_image(
             mesh, cam, tf, threads=threads
+        ),
+        "ours spc 1, linear": lambda: amrstitch.render_image(
+            mesh, cam, tf, samples_per_cell=1, threads=threads
         ),
         "ours spc 4, exact": lambda: amrstitch.render_image(
             mesh, cam, tf, samples_per_cell=4, mapping="exact", threads=threads

@@ -82,3 +82,24 @@ def test_culling_transparent_cells_changes_no_pixel(name):
     # plt_eb_3d's zero-valued cells (inside the embedded boundary) all sit in regions
     # that also hold visible cells, so nothing there can be culled whole.
     assert culled_any == (name != "amrex/plt_eb_3d")
+
+
+@pytest.mark.parametrize("name", FILES)
+def test_complete_pass_projects_every_cell_once(name):
+    # Regular regions, dual blocks (box borders marched as one block) and the other
+    # explicit cells together are exactly the complete mesh, when the whole volume is in
+    # view and nothing is culled.
+    h = amrstitch.load(DATA / name)
+    mesh = amrstitch.Mesh(h)
+    lo, hi = dual_box(h)
+    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    tf = amrstitch.TransferFunction([[1, 1, 1, 0.5]] * 2, *h.value_range, unit=ext)
+    cam = amrstitch.Camera.look_at(c + np.array([1.3, -1.7, 1.1]) * ext, c, (0, 0, 1), 40, 32, 32)
+    stats = amrstitch.render_image(mesh, cam, tf, check_watertight=True).stats
+    counts = mesh.cell_counts()
+    assert stats["cells_projected"] == sum(
+        v for k, v in counts.items() if k != "folded_cubes_split"
+    )
+    assert stats["unchained_pixels"] == 0
+    if name != "amrex/plt_eb_3d":  # its one fine box has no same-level neighbour
+        assert 0 < stats["dual_blocks"] < stats["explicit_cells"] / 10

@@ -60,6 +60,7 @@ py::dict stats_dict(const PassStats& s) {
     d["shaded_crossings"] = s.shaded_crossings;
     d["cells_projected"] = s.cells_projected;
     d["regions"] = s.regions;
+    d["dual_blocks"] = s.dual_blocks;
     d["explicit_cells"] = s.explicit_cells;
     d["culled_cells"] = s.culled_cells;
     d["peak_segment_bytes"] = s.peak_segment_bytes;

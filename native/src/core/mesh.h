@@ -38,6 +38,7 @@
 namespace amrstitch {
 
 constexpr int kForever = 1 << 20;
+struct DualBlocks;
 
 enum class CellShape : uint8_t {
     DualHex = 0,      // 8 distinct corners, all real cells of the cube's level (axis-aligned box)
@@ -113,6 +114,9 @@ class Mesh {
     // With `boundary`, the sample points include the cells' corners, edges and faces.
     std::array<double, 2> jacobian_range(bool boundary = false) const;
     size_t memory_bytes() const;
+    // The DualHex cells grouped into blocks for rendering (dual_blocks.h), built on first
+    // use and kept (not counted in memory_bytes). Thread-safe.
+    const DualBlocks& dual_blocks() const;
 
     Index3 cube_of(const ExplicitCell& cell) const {
         return {cell.cube[0], cell.cube[1], cell.cube[2]};
@@ -166,6 +170,8 @@ class Mesh {
     // Built on first use by sample()/containing_cells() only.
     mutable std::vector<std::vector<CellKey>> lookup_;
     mutable std::once_flag lookup_once_;
+    mutable std::shared_ptr<const DualBlocks> blocks_;
+    mutable std::once_flag blocks_once_;
 };
 
 }  // namespace amrstitch

@@ -7,13 +7,15 @@
 #include <stdexcept>
 #include <utility>
 
+#include "core/dual_blocks.h"
 #include "core/thread_pool.h"
 
 namespace amrstitch {
 
 namespace {
 
-enum ItemKind : uint8_t { kRegion = 0, kBoxCell = 1, kGeneralCell = 2 };
+// kBlock: a dual block (dual_blocks.h), marched like a region without holes.
+enum ItemKind : uint8_t { kRegion = 0, kBoxCell = 1, kGeneralCell = 2, kBlock = 3 };
 
 struct HoleInfo {
     LatticeBox box;
@@ -170,6 +172,23 @@ RegionMarch region_march(const Hierarchy& h, const RegularRegion& r) {
     return rc;
 }
 
+RegionMarch block_march(const Hierarchy& h, const DualBlocks& blocks, const DualBlock& b) {
+    const Level& lev = h.level(b.level);
+    const int64_t nx = b.cubes.extent(0) + 1, ny = b.cubes.extent(1) + 1;
+    RegionMarch rc;
+    rc.data = blocks.data(b);
+    rc.clear = nullptr;
+    rc.blo = b.cubes.lo;
+    rc.stride = {1, nx, nx * ny};
+    rc.clo = b.cubes.lo;
+    rc.chi = b.cubes.hi;
+    rc.cstride = {1, b.cubes.extent(0), b.cubes.extent(0) * b.cubes.extent(1)};
+    rc.org = h.origin();
+    rc.dx = lev.dx;
+    rc.inv = {1.0 / lev.dx[0], 1.0 / lev.dx[1], 1.0 / lev.dx[2]};
+    return rc;
+}
+
 }  // namespace
 
 struct Renderer::Item {
@@ -200,7 +219,11 @@ struct Renderer::TileScratch {
 
 Renderer::Renderer(const Mesh& mesh, const Camera& camera, const TransferFunction& tf,
                    RenderSettings settings)
-    : mesh_(mesh), camera_(camera), tf_(tf), settings_(std::move(settings)) {
+    : mesh_(mesh),
+      blocks_(mesh.dual_blocks()),
+      camera_(camera),
+      tf_(tf),
+      settings_(std::move(settings)) {
     if (settings_.samples_per_cell < 1 || settings_.samples_per_cell > 1 << 16) {
         throw std::invalid_argument("render: samples_per_cell must be in 1..65536");
     }
@@ -283,11 +306,23 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
         it.skip_holes = r.level < finest_in_pass && !r.holes.empty();
         items.push_back(it);
     }
+    auto in_pass = [&](int level, int32_t removed_at) {
+        return top_down ? (level <= pass && pass < removed_at)
+                        : (level >= coarsest && removed_at > finest_);
+    };
+    for (size_t i = 0; i < blocks_.blocks.size(); ++i) {
+        const DualBlock& b = blocks_.blocks[i];
+        if (!in_pass(b.level, b.removed_at)) continue;
+        Item it;
+        it.index = static_cast<uint32_t>(i);
+        it.kind = kBlock;
+        it.level = static_cast<int16_t>(b.level);
+        items.push_back(it);
+    }
     for (size_t i = 0; i < cells.size(); ++i) {
         const ExplicitCell& c = cells[i];
-        const bool in = top_down ? (c.level <= pass && pass < c.removed_at)
-                                 : (c.level >= coarsest && c.removed_at > finest_);
-        if (!in) continue;
+        if (blocks_.block_of_cell[i] != DualBlocks::kNone) continue;  // marched in its block
+        if (!in_pass(c.level, c.removed_at)) continue;
         Item it;
         it.index = static_cast<uint32_t>(i);
         it.kind = c.shape == CellShape::DualHex ? kBoxCell : kGeneralCell;
@@ -337,6 +372,15 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
                         hi.x1 = hi.y1 = -1;
                     }
                 }
+            } else if (it.kind == kBlock) {
+                const DualBlock& b = blocks_.blocks[it.index];
+                transparent_cubes(block_march(h, blocks_, b), shading_for(b.level), clear[k]);
+                if (!settings_.check_watertight && all_set(clear[k], b.cubes.num_cells())) {
+                    it.culled = true;
+                    continue;
+                }
+                box_corners(h.cell_centre(b.level, b.cubes.lo),
+                            h.cell_centre(b.level, plus1(b.cubes.hi)), pts);
             } else {
                 const CellCorners cc = mesh_.corners(cells[it.index]);
                 if (!settings_.check_watertight && shading_for(it.level).skip(cc.value.data())) {
@@ -353,6 +397,12 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     });
 
     // 3. Bin into tiles (CSR).
+    auto item_cubes = [&](const Item& it) -> uint64_t {
+        if (it.kind == kRegion) return static_cast<uint64_t>(regions[it.index].cubes.num_cells());
+        if (it.kind == kBlock)
+            return static_cast<uint64_t>(blocks_.blocks[it.index].cubes.num_cells());
+        return 1;
+    };
     const int ts = settings_.tile_size;
     const int ntx = (W + ts - 1) / ts, nty = (H + ts - 1) / ts;
     const size_t ntiles = static_cast<size_t>(ntx) * nty;
@@ -360,8 +410,7 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     PassStats& st = result.stats;
     for (const Item& it : items) {
         if (it.culled) {
-            st.culled_cells +=
-                it.kind == kRegion ? static_cast<uint64_t>(regions[it.index].cubes.num_cells()) : 1;
+            st.culled_cells += item_cubes(it);
             continue;
         }
         if (it.x0 > it.x1) continue;
@@ -373,6 +422,10 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
             }
             st.cells_projected += n;
             ++st.regions;
+        } else if (it.kind == kBlock) {
+            st.cells_projected += item_cubes(it);
+            st.explicit_cells += item_cubes(it);
+            ++st.dual_blocks;
         } else {
             ++st.cells_projected;
             ++st.explicit_cells;
@@ -583,10 +636,18 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
         const int y0 = std::max(it.y0, py0), y1 = std::min(it.y1, py1);
         if (x0 > x1 || y0 > y1) continue;
         shading = shading_for(it.level);
-        if (it.kind == kRegion) {
-            const RegularRegion& r = regions[it.index];
-            const LatticeBox rbox = lattice_box(h, r.level, r.cubes.lo, plus1(r.cubes.hi));
-            RegionMarch rc = region_march(h, r);
+        if (it.kind == kRegion || it.kind == kBlock) {
+            LatticeBox rbox;
+            RegionMarch rc;
+            if (it.kind == kRegion) {
+                const RegularRegion& r = regions[it.index];
+                rbox = lattice_box(h, r.level, r.cubes.lo, plus1(r.cubes.hi));
+                rc = region_march(h, r);
+            } else {
+                const DualBlock& b = blocks_.blocks[it.index];
+                rbox = lattice_box(h, b.level, b.cubes.lo, plus1(b.cubes.hi));
+                rc = block_march(h, blocks_, b);
+            }
             rc.clear = (*sc.clear_table)[bin[bi]].data();
             // Holes that can touch this tile's part of the region.
             sc.holes.clear();

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "core/camera.h"
+#include "core/dual_blocks.h"
 #include "core/integrate.h"
 #include "core/mesh.h"
 #include "core/transfer_function.h"
@@ -60,6 +61,7 @@ struct PassStats {
     uint64_t shaded_crossings = 0;    // of those, the ones sampled (not transparent)
     uint64_t cells_projected = 0;     // cells (regular cubes + explicit cells) on screen
     uint64_t regions = 0;             // regular regions on screen
+    uint64_t dual_blocks = 0;         // dual blocks on screen (their cubes count as explicit)
     uint64_t explicit_cells = 0;      // explicit cells on screen
     uint64_t culled_cells = 0;        // transparent cells not projected (check off)
     uint64_t peak_segment_bytes = 0;  // segment buffers of all threads at their largest
@@ -98,6 +100,7 @@ class Renderer {
     bool chained(TileScratch& sc, size_t b, size_t e, const Ray& ray, int level) const;
 
     const Mesh& mesh_;
+    const DualBlocks& blocks_;
     Camera camera_;
     TransferFunction tf_;
     RenderSettings settings_;
