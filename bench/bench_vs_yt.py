@@ -180,6 +180,9 @@ def accuracy(threads: int, runs: int, size: int, tmp: Path) -> dict:
             mesh, cam, tf, samples_per_cell=4, mapping="exact", threads=threads
         ),
         "ours levels 0..1 only": lambda: amrstitch.render_image(coarse, cam, tf, threads=threads),
+        "ours levels 0..1, spc 1": lambda: amrstitch.render_image(
+            coarse, cam, tf, samples_per_cell=1, threads=threads
+        ),
         "ours reference (spc 64, exact)": lambda: amrstitch.render_image(
             mesh, cam, tf, quality="reference", threads=threads
         ),

@@ -57,11 +57,13 @@ def test_python_m_amrstitch_render_without_blender(tmp_path):
     out = tmp_path / "out"
     proc = subprocess.run(
         [sys.executable, "-m", "amrstitch", "render", str(FRAME0), "--out", str(out),
-         "--size", "40", "30", "--eye", "5", "-4", "3", "--order", "top-down"],
+         "--size", "40", "30", "--eye", "5", "-4", "3", "--order", "top-down",
+         "--check-watertight"],
         env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"},
         capture_output=True, text=True, timeout=300, cwd=tmp_path,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.count("unchained pixels 0") == 3, proc.stdout
     found = images(out)
     assert len([n for n in found if "_pass" in n]) == 3  # three levels, top-down
     assert found["fort_q0000.exr"].shape == (30, 40, 4)

@@ -118,6 +118,12 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--samples-per-cell", type=int, default=4)  # bench/TRADEOFF.md
     r.add_argument("--mapping", choices=("linear", "exact"), default="exact")
     r.add_argument("--order", choices=("top-down", "bottom-up"), default="top-down")
+    r.add_argument(
+        "--check-watertight",
+        action="store_true",
+        help="also project transparent cells and count pixels whose ray segments do not "
+        "chain (exit status 3 if any); the images are the same",
+    )
     return p
 
 
@@ -157,6 +163,7 @@ def render_command(args: argparse.Namespace) -> int:
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, file_stem(os.path.basename(os.path.normpath(h.source))))
     last = None
+    cracked = False
     for index, rendered in enumerate(
         amrstitch.render(
             amrstitch.Mesh(h),
@@ -167,14 +174,23 @@ def render_command(args: argparse.Namespace) -> int:
             order=args.order,
             samples_per_cell=args.samples_per_cell,
             mapping=args.mapping,
+            check_watertight=args.check_watertight,
         )
     ):
         for path in write_pass(rendered.image, f"{stem}_pass{index}"):
             print(f"amrstitch: wrote {path}")
+        if args.check_watertight:
+            unchained = rendered.stats["unchained_pixels"]
+            print(f"amrstitch: pass {index} levels {list(rendered.levels)}: "
+                  f"unchained pixels {unchained}")  # fmt: skip
+            cracked = cracked or unchained > 0
         last = rendered
     if last is not None:
         for path in write_pass(last.image, stem):
             print(f"amrstitch: wrote {path}")
+    if cracked:
+        print("amrstitch: error: some pixels' ray segments do not chain", file=sys.stderr)
+        return 3
     return 0
 
 

@@ -1,10 +1,12 @@
 // Progressive cell projection (DESIGN.md sections 5 and 6, paper sections 5 to 7).
 //
-// A pass projects a set of cells: regular regions (structured, marched cell by cell
-// with a 3D DDA, one segment per run between holes) and explicit cells (one segment per
-// cell crossing). The image is cut into tiles; a pass bins its cells into tiles by
-// screen bounding box, worker threads take tiles, and per tile the segments of every
-// pixel are sorted along the ray, checked for chaining and composited (equations 3, 4).
+// A pass projects a set of cells: regular regions and dual blocks (structured, marched
+// cube by cube with a 3D DDA, one segment per run between holes; region_march.h) and
+// the other explicit cells (one segment per cell crossing). The image is cut into
+// tiles; a pass bins its cells into tiles by screen bounding box, worker threads take
+// tiles, and per tile the segments of every pixel are bucketed, sorted along the ray,
+// optionally checked for chaining, and composited (equations 3, 4). Cells transparent
+// under the transfer function are culled unless the chain check asks for every cell.
 //
 // Memory trade against the paper: the paper keeps every pixel's segment queue between
 // passes and erases the segments a finer level affects. We instead re-project the cells
