@@ -46,7 +46,10 @@ def main() -> None:
     eye = c + np.array([1.3, -1.7, 1.1]) * ext
     camera = amrstitch.Camera.look_at(eye, c, (0, 0, 1), 35, 1920, 1080)
     print(f"1920x1080, AMRClaw frame 3, top-down, threads={threads or 'all'}")
-    print(f"hierarchy {h.memory_bytes / 1e6:.2f} MB, mesh {mesh.memory_bytes / 1e6:.2f} MB")
+    print(
+        f"hierarchy {h.memory_bytes / 1e6:.2f} MB, mesh {mesh.memory_bytes / 1e6:.2f} MB, "
+        f"dual blocks {mesh.dual_block_bytes / 1e6:.2f} MB"
+    )
     print("check | levels | seconds | segments | peak segment MB | bins MB | unchained")
     for check in (True, False):  # checked: every cell projected, the most segments
         for p in amrstitch.render(mesh, camera, tf, threads=threads, check_watertight=check):

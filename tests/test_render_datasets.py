@@ -103,3 +103,5 @@ def test_complete_pass_projects_every_cell_once(name):
     assert stats["unchained_pixels"] == 0
     if name != "amrex/plt_eb_3d":  # its one fine box has no same-level neighbour
         assert 0 < stats["dual_blocks"] < stats["explicit_cells"] / 10
+    # The gathered corner values stay below the data's own size.
+    assert mesh.dual_block_bytes < h.memory_bytes

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "bindings/bindings.h"
+#include "core/dual_blocks.h"
 #include "core/mesh.h"
 #include "core/thread_pool.h"
 
@@ -121,6 +122,14 @@ eight vertex references. The interpolant is continuous across every level bounda
             "Diagnostics: corner positions (N, 8, 3) and (level, shape, split, removed_at, "
             "cube) of every explicit cell.")
         .def_property_readonly("memory_bytes", &Mesh::memory_bytes)
+        .def_property_readonly(
+            "dual_block_bytes",
+            [](const Mesh& self) {
+                py::gil_scoped_release release;
+                return self.dual_blocks().memory_bytes();
+            },
+            "Bytes of the render-time dual blocks (box borders with gathered corner values), "
+            "built on first use; not part of memory_bytes.")
         .def_property_readonly("num_explicit_cells",
                                [](const Mesh& mesh) { return mesh.explicit_cells().size(); })
         .def_property_readonly("num_regular_regions",
