@@ -116,10 +116,14 @@ def test_mesh_cases_chained(name):
     h = amr_cases.case(name, field=field)
     mesh = amrstitch.Mesh(h)
     lo, hi = dual_box(h)
+    counts = mesh.cell_counts()
+    total = sum(v for k, v in counts.items() if k != "folded_cubes_split")
     for cname, cam in cameras(lo, hi, size=20).items():
         passes = list(amrstitch.render(mesh, cam, constant_tf(A), check_watertight=True))
         for p in passes:
             assert p.stats["unchained_pixels"] == 0, (name, cname, p.levels)
+        # Regions, dual blocks and the other explicit cells are the complete mesh, once.
+        assert passes[-1].stats["cells_projected"] == total, (name, cname)
         if uniform:
             expect = 1 - (1 - A) ** chord_lengths(cam, lo, hi)
             np.testing.assert_allclose(passes[-1].image[..., 3], expect, atol=2e-6)

@@ -194,19 +194,33 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
         const size_t end = std::min(items.size(), (ci + 1) * chunk);
         for (size_t k = ci * chunk; k < end; ++k) {
             Item& it = items[k];
-            if (it.kind == kRegion) {
-                const RegularRegion& r = regions[it.index];
-                transparent_cubes(region_march(h, r), shading_for(r.level), clear[k]);
-                if (!settings_.check_watertight && all_set(clear[k], r.cubes.num_cells())) {
-                    it.culled = true;
+            auto off_screen = [&it]() {
+                it.x0 = it.y0 = 0;
+                it.x1 = it.y1 = -1;
+            };
+            if (it.kind == kRegion || it.kind == kBlock) {
+                const bool region = it.kind == kRegion;
+                const RegularRegion* r = region ? &regions[it.index] : nullptr;
+                const DualBlock* blk = region ? nullptr : &blocks_.blocks[it.index];
+                const IndexBox& cubes = region ? r->cubes : blk->cubes;
+                box_corners(h.cell_centre(it.level, cubes.lo),
+                            h.cell_centre(it.level, plus1(cubes.hi)), pts);
+                if (!camera_.pixel_bounds(pts, 8, it.x0, it.y0, it.x1, it.y1)) {
+                    off_screen();
                     continue;
                 }
-                box_corners(h.cell_centre(r.level, r.cubes.lo),
-                            h.cell_centre(r.level, plus1(r.cubes.hi)), pts);
+                // Transparency only for what is on screen: the bits cost a pass over cubes.
+                transparent_cubes(region ? region_march(h, *r) : block_march(h, blocks_, *blk),
+                                  shading_for(it.level), clear[k]);
+                if (!settings_.check_watertight && all_set(clear[k], cubes.num_cells())) {
+                    it.culled = true;
+                    off_screen();
+                    continue;
+                }
                 for (uint32_t j = it.hole_begin; j < it.hole_end; ++j) {
-                    const IndexBox& hb = r.holes[j - it.hole_begin];
+                    const IndexBox& hb = r->holes[j - it.hole_begin];
                     HoleInfo& hi = holes[j];
-                    hi.box = lattice_box(h, r.level, hb.lo, plus1(hb.hi));
+                    hi.box = lattice_box(h, it.level, hb.lo, plus1(hb.hi));
                     Vec3 hp[8];
                     box_corners(hi.box.wlo, hi.box.whi, hp);
                     if (!camera_.pixel_bounds(hp, 8, hi.x0, hi.y0, hi.x1, hi.y1)) {
@@ -214,15 +228,6 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
                         hi.x1 = hi.y1 = -1;
                     }
                 }
-            } else if (it.kind == kBlock) {
-                const DualBlock& b = blocks_.blocks[it.index];
-                transparent_cubes(block_march(h, blocks_, b), shading_for(b.level), clear[k]);
-                if (!settings_.check_watertight && all_set(clear[k], b.cubes.num_cells())) {
-                    it.culled = true;
-                    continue;
-                }
-                box_corners(h.cell_centre(b.level, b.cubes.lo),
-                            h.cell_centre(b.level, plus1(b.cubes.hi)), pts);
             } else {
                 const CellCorners cc = mesh_.corners(cells[it.index]);
                 if (!settings_.check_watertight && shading_for(it.level).skip(cc.value.data())) {
@@ -230,10 +235,7 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
                     continue;
                 }
                 for (int c = 0; c < 8; ++c) pts[c] = cc.position[c];
-            }
-            if (!camera_.pixel_bounds(pts, 8, it.x0, it.y0, it.x1, it.y1)) {
-                it.x0 = it.y0 = 0;
-                it.x1 = it.y1 = -1;
+                if (!camera_.pixel_bounds(pts, 8, it.x0, it.y0, it.x1, it.y1)) off_screen();
             }
         }
     });
