@@ -19,19 +19,27 @@ FILES = [
 ]
 
 
+def loaded(name: str):
+    """Hierarchy, mesh, centre and largest extent of the level-0 dual box of a file."""
+    h = amrstitch.load(DATA / name)
+    lo, hi = dual_box(h)
+    return h, amrstitch.Mesh(h), (lo + hi) / 2, float(np.max(hi - lo))
+
+
+def oblique(c, ext, size: int, fov: float = 35.0) -> amrstitch.Camera:
+    return amrstitch.Camera.look_at(
+        c + np.array([1.3, -1.7, 1.1]) * ext, c, (0, 0, 1), fov, size, size
+    )
+
+
 @pytest.mark.parametrize("name", FILES)
 def test_dataset_chains_in_every_pass(name):
-    h = amrstitch.load(DATA / name)
-    mesh = amrstitch.Mesh(h)
-    lo, hi = dual_box(h)
-    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    h, mesh, c, ext = loaded(name)
     v0, v1 = h.value_range
     rgba = np.array([[0, 0, 1, 0.02], [0, 1, 0, 0.3], [1, 0, 0, 0.8]])
     tf = amrstitch.TransferFunction(rgba, v0, v1, unit=ext / 10)
     cams = {
-        "oblique": amrstitch.Camera.look_at(
-            c + np.array([1.3, -1.7, 1.1]) * ext, c, (0, 0, 1), 35, 64, 64
-        ),
+        "oblique": oblique(c, ext, 64),
         "ortho-z": amrstitch.Camera.orthographic(
             c + (0, 0, 3 * ext), c, (0, 1, 0), 1.1 * ext, 64, 64
         ),
@@ -58,17 +66,14 @@ def test_dataset_chains_in_every_pass(name):
 def test_culling_transparent_cells_changes_no_pixel(name):
     # Without the watertight check, cells transparent under the transfer function are
     # not projected: every pass must equal the checked render bit for bit.
-    h = amrstitch.load(DATA / name)
-    mesh = amrstitch.Mesh(h)
-    lo, hi = dual_box(h)
-    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    h, mesh, c, ext = loaded(name)
     v0, v1 = h.value_range
     # Opacity 0 over the lower 40 % of the range: most cells of these files are there.
     rgba = np.array(
         [[0, 0, 1, 0.0], [0, 0, 1, 0.0], [0, 1, 0, 0.0], [0, 1, 0, 0.4], [1, 0, 0, 0.9]]
     )
     tf = amrstitch.TransferFunction(rgba, v0, v1, unit=ext / 10)
-    cam = amrstitch.Camera.look_at(c + np.array([1.3, -1.7, 1.1]) * ext, c, (0, 0, 1), 35, 48, 48)
+    cam = oblique(c, ext, 48)
     culled_any = False
     for order in ("top-down", "bottom-up"):
         fast = list(amrstitch.render(mesh, cam, tf, order=order))
@@ -89,12 +94,9 @@ def test_complete_pass_projects_every_cell_once(name):
     # Regular regions, dual blocks (box borders marched as one block) and the other
     # explicit cells together are exactly the complete mesh, when the whole volume is in
     # view and nothing is culled.
-    h = amrstitch.load(DATA / name)
-    mesh = amrstitch.Mesh(h)
-    lo, hi = dual_box(h)
-    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    h, mesh, c, ext = loaded(name)
     tf = amrstitch.TransferFunction([[1, 1, 1, 0.5]] * 2, *h.value_range, unit=ext)
-    cam = amrstitch.Camera.look_at(c + np.array([1.3, -1.7, 1.1]) * ext, c, (0, 0, 1), 40, 32, 32)
+    cam = oblique(c, ext, 32, fov=40)
     stats = amrstitch.render_image(mesh, cam, tf, check_watertight=True).stats
     counts = mesh.cell_counts()
     assert stats["cells_projected"] == sum(

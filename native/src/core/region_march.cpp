@@ -4,6 +4,21 @@
 #include <cmath>
 
 namespace amrstitch {
+namespace {
+
+// The 8 corner values of the cube whose lower corner is d (corner order of mesh.h).
+inline void cube_corners(const double* d, int64_t sx, int64_t sxy, double* v) {
+    v[0] = d[0];
+    v[1] = d[1];
+    v[2] = d[sx];
+    v[3] = d[sx + 1];
+    v[4] = d[sxy];
+    v[5] = d[sxy + 1];
+    v[6] = d[sxy + sx];
+    v[7] = d[sxy + sx + 1];
+}
+
+}  // namespace
 
 void transparent_cubes(const RegionMarch& R, const Shading& sh, std::vector<uint64_t>& bits) {
     const IndexBox cubes{R.clo, R.chi};
@@ -16,14 +31,7 @@ void transparent_cubes(const RegionMarch& R, const Shading& sh, std::vector<uint
             const double* d =
                 R.data + (R.clo[0] - R.blo[0]) + sx * (j - R.blo[1]) + sxy * (k - R.blo[2]);
             for (int64_t i = R.clo[0]; i <= R.chi[0]; ++i, ++d, ++n) {
-                v[0] = d[0];
-                v[1] = d[1];
-                v[2] = d[sx];
-                v[3] = d[sx + 1];
-                v[4] = d[sxy];
-                v[5] = d[sxy + 1];
-                v[6] = d[sxy + sx];
-                v[7] = d[sxy + sx + 1];
+                cube_corners(d, sx, sxy, v);
                 if (sh.skip(v)) bits[static_cast<size_t>(n >> 6)] |= uint64_t{1} << (n & 63);
             }
         }
@@ -72,14 +80,7 @@ void march_region(const Ray& ray, double a, double b, const RegionMarch& R, cons
         const double te = std::min(tn[m], b);
         if (te > t && !(R.clear[cube >> 6] >> (cube & 63) & 1)) {
             const double* d = R.data + base;
-            v[0] = d[0];
-            v[1] = d[1];
-            v[2] = d[sx];
-            v[3] = d[sx + 1];
-            v[4] = d[sxy];
-            v[5] = d[sxy + 1];
-            v[6] = d[sxy + sx];
-            v[7] = d[sxy + sx + 1];
+            cube_corners(d, sx, sxy, v);
             const Vec3 lo{R.coord(0, c[0]), R.coord(1, c[1]), R.coord(2, c[2])};
             integrate_box(ray, t, te, lo, R.inv, v, sh, acc);
             ++count.shaded;
@@ -105,39 +106,39 @@ bool all_set(const std::vector<uint64_t>& bits, int64_t n) {
     return rest == 0 || bits[static_cast<size_t>(n / 64)] == (uint64_t{1} << rest) - 1;
 }
 
-RegionMarch region_march(const Hierarchy& h, const RegularRegion& r) {
-    const Level& lev = h.level(r.level);
-    const IndexBox& box = lev.boxes[static_cast<size_t>(r.box)];
-    const int64_t nx = box.extent(0), nxy = box.extent(0) * box.extent(1);
+namespace {
+
+// A march over the cubes `cubes` of `level` whose corner values are `data`, laid out
+// x fastest over the points lo.. with `nx` by `ny` points per layer.
+RegionMarch make_march(const Hierarchy& h, int level, const IndexBox& cubes, const double* data,
+                       const Index3& lo, int64_t nx, int64_t ny) {
+    const Vec3& dx = h.level(level).dx;
     RegionMarch rc;
-    rc.data = h.box_data(r.level, r.box);
+    rc.data = data;
     rc.clear = nullptr;
-    rc.blo = box.lo;
-    rc.stride = {1, nx, nxy};
-    rc.clo = r.cubes.lo;
-    rc.chi = r.cubes.hi;
-    rc.cstride = {1, r.cubes.extent(0), r.cubes.extent(0) * r.cubes.extent(1)};
+    rc.blo = lo;
+    rc.stride = {1, nx, nx * ny};
+    rc.clo = cubes.lo;
+    rc.chi = cubes.hi;
+    rc.cstride = {1, cubes.extent(0), cubes.extent(0) * cubes.extent(1)};
     rc.org = h.origin();
-    rc.dx = lev.dx;
-    rc.inv = {1.0 / lev.dx[0], 1.0 / lev.dx[1], 1.0 / lev.dx[2]};
+    rc.dx = dx;
+    rc.inv = {1.0 / dx[0], 1.0 / dx[1], 1.0 / dx[2]};
     return rc;
 }
 
+}  // namespace
+
+RegionMarch region_march(const Hierarchy& h, const RegularRegion& r) {
+    const IndexBox& box = h.level(r.level).boxes[static_cast<size_t>(r.box)];
+    return make_march(h, r.level, r.cubes, h.box_data(r.level, r.box), box.lo, box.extent(0),
+                      box.extent(1));
+}
+
 RegionMarch block_march(const Hierarchy& h, const DualBlocks& blocks, const DualBlock& b) {
-    const Level& lev = h.level(b.level);
-    const int64_t nx = b.cubes.extent(0) + 1, ny = b.cubes.extent(1) + 1;
-    RegionMarch rc;
-    rc.data = blocks.data(b);
-    rc.clear = nullptr;
-    rc.blo = b.cubes.lo;
-    rc.stride = {1, nx, nx * ny};
-    rc.clo = b.cubes.lo;
-    rc.chi = b.cubes.hi;
-    rc.cstride = {1, b.cubes.extent(0), b.cubes.extent(0) * b.cubes.extent(1)};
-    rc.org = h.origin();
-    rc.dx = lev.dx;
-    rc.inv = {1.0 / lev.dx[0], 1.0 / lev.dx[1], 1.0 / lev.dx[2]};
-    return rc;
+    // A block stores its own corner values: one more point than cubes along each axis.
+    return make_march(h, b.level, b.cubes, blocks.data(b), b.cubes.lo, b.cubes.extent(0) + 1,
+                      b.cubes.extent(1) + 1);
 }
 
 }  // namespace amrstitch
