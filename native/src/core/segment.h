@@ -42,8 +42,19 @@ struct Accum {
             const double lg =
                 a < 1e-3 ? -a * (1.0 + a * (0.5 + a * (1.0 / 3 + a * 0.25))) : std::log(1.0 - a);
             const double x = ds * lg;
-            o = x > -1e-3 ? -x * (1.0 + x * (0.5 + x * (1.0 / 6 + x * (1.0 / 24))))
-                          : 1.0 - std::exp(x);
+            if (x > -0.0625) {
+                // -expm1(x) = -x (1 + x/2! + ... + x^8/9!): truncation below 1e-15 relative
+                // for |x| < 1/16. Estrin's scheme keeps the dependency chain short.
+                const double x2 = x * x, x4 = x2 * x2;
+                const double p01 = 1.0 + x * (1.0 / 2);
+                const double p23 = 1.0 / 6 + x * (1.0 / 24);
+                const double p45 = 1.0 / 120 + x * (1.0 / 720);
+                const double p67 = 1.0 / 5040 + x * (1.0 / 40320);
+                const double p8 = 1.0 / 362880;
+                o = -x * ((p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * p8));
+            } else {
+                o = 1.0 - std::exp(x);
+            }
         }
         const double w = T * o;
         E[0] += w * c[0];
