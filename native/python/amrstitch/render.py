@@ -69,8 +69,8 @@ def render(
     check_watertight=True also projects the cells that are transparent under ``tf`` and
     checks that every pixel's ray segments chain into one: ``stats["unchained_pixels"]``
     counts the pixels that do not (it is None when unchecked). The image is the same bit
-    for bit either way; the check costs time (for example 1.4x on the shared AMRClaw
-    frame 3, see bench/TRADEOFF.md).
+    for bit either way; the check costs time (1.1-1.4x on the shared datasets at 512x512
+    in bench/common.py's view and transfer function).
     """
     if quality is not None:
         if quality != "reference":
