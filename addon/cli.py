@@ -28,6 +28,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--log", action="store_true", help="log scale transfer function")
     p.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
     p.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
+    p.add_argument(
+        "--check-watertight",
+        action="store_true",
+        help="count pixels whose ray segments do not chain (exit status 3 if any)",
+    )
     return p
 
 
@@ -47,6 +52,8 @@ def _apply(args: argparse.Namespace, scene: bpy.types.Scene) -> None:
     for attr, values in (("opacity", args.opacity), ("saturation", args.saturation)):
         for level, value in zip(s.levels, values or (), strict=False):
             setattr(level, attr, value)
+    if args.check_watertight:
+        s.check_watertight = True
     if args.size:
         scene.render.resolution_x, scene.render.resolution_y = args.size
         scene.render.resolution_percentage = 100
@@ -74,9 +81,18 @@ def _render(args: argparse.Namespace) -> int:
         print("amr_render: no AMR dataset (give a data file or a .blend with one)")
         return 1
     _apply(args, scene)
-    written = ops_render.render_to_files(scene, os.path.abspath(args.out))
+    unchained: list[int | None] = []
+    written = ops_render.render_to_files(
+        scene,
+        os.path.abspath(args.out),
+        on_pass=lambda _i, p: unchained.append(p.stats["unchained_pixels"]),
+    )
     for path in written:
         print(f"amr_render: wrote {path}")
+    report = render_job.watertight_report(unchained)
+    if report is not None:
+        print(report[1].replace("AMR render", "amr_render"))
+        return 3 if report[0] == "WARNING" else 0
     return 0
 
 

@@ -119,13 +119,24 @@ class AMR_OT_render(bpy.types.Operator):
     def _run_sync(self, context: bpy.types.Context) -> set[str]:
         # "//" is the .blend's folder; an unsaved file resolves it against the cwd.
         out = os.path.abspath(bpy.path.abspath(self.output_dir or context.scene.amr.output_dir))
+        unchained: list[int | None] = []
         try:
-            written = render_to_files(context.scene, out)
+            written = render_to_files(
+                context.scene,
+                out,
+                on_pass=lambda _i, p: unchained.append(p.stats["unchained_pixels"]),
+            )
         except Exception as exc:
             self.report({"ERROR"}, f"{exc}")
             return {"CANCELLED"}
         self.report({"INFO"}, f"AMR render: {len(written)} files in {out}")
+        self._report_watertight(unchained)
         return {"FINISHED"}
+
+    def _report_watertight(self, unchained: list[int | None]) -> None:
+        report = render_job.watertight_report(unchained)
+        if report is not None:
+            self.report({report[0]}, report[1])
 
     # --- interactive: worker thread + modal timer on the main thread ---
     def _start_modal(self, context: bpy.types.Context) -> set[str]:
@@ -135,6 +146,7 @@ class AMR_OT_render(bpy.types.Operator):
             self.report({"ERROR"}, f"{exc}")
             return {"CANCELLED"}
         AMR_OT_render._running = True
+        self._unchained = []
         wm = context.window_manager
         self._timer = wm.event_timer_add(0.1, window=context.window)
         wm.progress_begin(0.0, 1.0)
@@ -151,6 +163,7 @@ class AMR_OT_render(bpy.types.Operator):
         try:
             for rendered in worker.poll():
                 _show_in_image_editor(context, show_pass(worker.snap.name, rendered.image))
+                self._unchained.append(rendered.stats["unchained_pixels"])
         except Exception as exc:  # never leave the operator (and its timer) running
             worker.cancel()
             worker.error = f"{exc}"
@@ -171,6 +184,7 @@ class AMR_OT_render(bpy.types.Operator):
             self.report({"WARNING"}, f"AMR render cancelled after {worker.passes_done} passes")
             return {"CANCELLED"}
         self.report({"INFO"}, f"AMR render: {worker.passes_done} passes")
+        self._report_watertight(self._unchained)
         return {"FINISHED"}
 
 

@@ -114,6 +114,12 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
         max=256,
         soft_max=32,
     )
+    check_watertight: BoolProperty(
+        name="Check Watertight",
+        description="Also project transparent cells and count the pixels whose ray "
+        "segments do not chain into one (same image, about 1.1-1.4x slower)",
+        default=False,
+    )
     mapping: EnumProperty(
         name="Mapping",
         description="How a ray's cell parameters are found between entry and exit",

@@ -31,6 +31,7 @@ class RenderSnapshot:
     order: str
     samples_per_cell: int
     mapping: str
+    check_watertight: bool = False
     extra: dict = field(default_factory=dict)
 
 
@@ -74,6 +75,7 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
         order=s.order.lower().replace("_", "-"),
         samples_per_cell=s.samples_per_cell,
         mapping=s.mapping.lower(),
+        check_watertight=s.check_watertight,
     )
 
 
@@ -106,4 +108,15 @@ def passes(snap: RenderSnapshot, control: object) -> Iterator[object]:
         samples_per_cell=snap.samples_per_cell,
         mapping=snap.mapping,
         control=control,
+        check_watertight=snap.check_watertight,
     )
+
+
+def watertight_report(unchained: list[int | None]) -> tuple[str, str] | None:
+    """(report type, message) for the per-pass chain check, None when it was off."""
+    if not unchained or any(n is None for n in unchained):
+        return None
+    counts = ", ".join(str(n) for n in unchained)
+    if any(unchained):
+        return "WARNING", f"AMR render: pixels whose ray segments do not chain, per pass: {counts}"
+    return "INFO", f"AMR render: watertight, unchained pixels per pass: {counts}"

@@ -25,6 +25,11 @@ bpy.ops.wm.read_homefile(use_empty=True)
 RESULT["rc_blend"] = cli.amr_render([ARGS["tmp"] + "/scene.blend", "--out", ARGS["tmp"] + "/blend",
                                      "--size", "32", "24"])
 RESULT["rc_missing"] = cli.amr_render([ARGS["tmp"] + "/nothing.q", "--out", ARGS["tmp"] + "/x"])
+RESULT["rc_check"] = cli.amr_render([ARGS["tmp"] + "/scene.blend", "--out", ARGS["tmp"] + "/check",
+                                     "--size", "32", "24", "--check-watertight"])
+RESULT["checked"] = bpy.context.scene.amr.dataset.amr.check_watertight
+job = importlib.import_module(ADDON + ".addon.render_job")
+RESULT["reports"] = [job.watertight_report(u) for u in ([0, 0, 0], [0, 2, 0], [None, None], [])]
 """
 
 
@@ -39,8 +44,16 @@ def images(folder: Path) -> dict[str, np.ndarray]:
 
 def test_blender_cli_command_renders_data_and_blend(tmp_path):
     r = run_in_blender(CLI, args={"tmp": str(tmp_path), "data": str(FRAME0)})
-    assert (r["rc_data"], r["rc_blend"], r["rc_missing"]) == (0, 0, 1)
-    assert r["camera"]
+    assert (r["rc_data"], r["rc_blend"], r["rc_missing"], r["rc_check"]) == (0, 0, 1, 0)
+    assert r["camera"] and r["checked"]
+    ok, cracked, off, empty = r["reports"]
+    assert ok[0] == "INFO" and "0, 0, 0" in ok[1]
+    assert cracked[0] == "WARNING" and "0, 2, 0" in cracked[1]
+    assert off is None and empty is None
+    # The checked render writes the same images as the unchecked one of the same scene.
+    check = images(tmp_path / "check")
+    for name, image in images(tmp_path / "blend").items():
+        np.testing.assert_array_equal(check[name], image)
     data, blend = images(tmp_path / "data"), images(tmp_path / "blend")
     assert "fort_q0000.exr" in data and "fort_q0000_pass0.exr" in data
     assert data["fort_q0000.exr"].shape == (30, 40, 4)
