@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <mutex>
 #include <stdexcept>
 #include <utility>
 
@@ -15,8 +14,9 @@ namespace amrstitch {
 
 namespace {
 
-// kBlock: a dual block (dual_blocks.h), marched like a region without holes.
-enum ItemKind : uint8_t { kRegion = 0, kBoxCell = 1, kGeneralCell = 2, kBlock = 3 };
+// kBlock: a dual block (dual_blocks.h), marched like a region without holes. Every
+// DualHex explicit cell belongs to a block, so kCell items are the stitch cells.
+enum ItemKind : uint8_t { kRegion = 0, kCell = 1, kBlock = 2 };
 
 struct HoleInfo {
     LatticeBox box;
@@ -49,7 +49,7 @@ struct Renderer::TileScratch {
     std::vector<Segment> sorted;             // the counting sort's target
     std::vector<uint32_t> first_of, cursor;  // per pixel of the tile
     std::vector<std::pair<double, double>> cuts;
-    std::vector<const void*> holes;
+    std::vector<const HoleInfo*> holes;
     std::vector<std::pair<double, int>> nodes;
     std::vector<double> tvals;
     std::vector<size_t> parent;
@@ -167,7 +167,7 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
         if (!in_pass(c.level, c.removed_at)) continue;
         Item it;
         it.index = static_cast<uint32_t>(i);
-        it.kind = c.shape == CellShape::DualHex ? kBoxCell : kGeneralCell;
+        it.kind = kCell;
         it.level = c.level;
         items.push_back(it);
     }
@@ -510,10 +510,9 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                     // Subtract the holes' t-intervals (same lattice planes as the stitch
                     // cells that fill them).
                     sc.cuts.clear();
-                    for (const void* hp : sc.holes) {
-                        const HoleInfo& ho = *static_cast<const HoleInfo*>(hp);
+                    for (const HoleInfo* ho : sc.holes) {
                         double ha, hb;
-                        if (!lattice_box_interval(ray, ho.box, ha, hb)) continue;
+                        if (!lattice_box_interval(ray, ho->box, ha, hb)) continue;
                         ha = std::max(ha, ta);
                         hb = std::min(hb, tb);
                         if (ha < hb) sc.cuts.emplace_back(ha, hb);
@@ -533,30 +532,6 @@ void Renderer::render_tile(const std::vector<Item>& items, const uint32_t* bin, 
                         cur = std::max(cur, sc.cuts[ci].second);
                         ++ci;
                     }
-                }
-            }
-        } else if (it.kind == kBoxCell) {
-            const ExplicitCell& cell = cells[it.index];
-            const CellCorners cc = mesh_.corners(cell);
-            const Index3 cube = mesh_.cube_of(cell);
-            const LatticeBox cbox = lattice_box(h, cell.level, cube, plus1(cube));
-            const Vec3& lo = cbox.wlo;
-            const Vec3& hi = cbox.whi;
-            const Vec3 inv{1.0 / (hi[0] - lo[0]), 1.0 / (hi[1] - lo[1]), 1.0 / (hi[2] - lo[2])};
-            const bool transparent = shading.skip(cc.value.data());
-            for (int y = y0; y <= y1; ++y) {
-                for (int x = x0; x <= x1; ++x) {
-                    const uint32_t pix = static_cast<uint32_t>((y - py0) * tw + (x - px0));
-                    const Ray& ray = sc.rays[pix];
-                    double ta, tb;
-                    if (!box_interval(pix, ray, cbox, ta, tb)) continue;
-                    Accum acc;
-                    ++crossings.all;
-                    if (!transparent) {
-                        integrate_box(ray, ta, tb, lo, inv, cc.value.data(), shading, acc);
-                        ++crossings.shaded;
-                    }
-                    push(pix, ta, tb, acc);
                 }
             }
         } else {
