@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
+from amrstitch.cli import slab_opacity  # shared with the batch CLI
+
 from . import camera, dataset, transfer
 
 
@@ -77,12 +79,6 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
         mapping=s.mapping.lower(),
         check_watertight=s.check_watertight,
     )
-
-
-def slab_opacity(alpha: np.ndarray, extinction: float) -> np.ndarray:
-    """Opacity of a unit slab for extinction `alpha * extinction` per unit length."""
-    opacity = 1.0 - np.exp(-np.clip(alpha, 0.0, None) * extinction)
-    return np.minimum(opacity, 1.0 - 1e-6).astype(np.float32)  # finite extinction
 
 
 def transfer_default() -> np.ndarray:

@@ -33,6 +33,13 @@ def stops_rgba(stops: Sequence = DEFAULT_STOPS, count: int = 256) -> np.ndarray:
     return np.stack([np.interp(t, pos, col[:, c]) for c in range(4)], axis=1).astype(np.float32)
 
 
+def slab_opacity(alpha: np.ndarray, extinction: float) -> np.ndarray:
+    """Opacity of a unit slab for extinction `alpha * extinction` per unit length (the
+    ramp's alpha scaled by a density), kept below 1 so the extinction stays finite."""
+    opacity = 1.0 - np.exp(-np.clip(alpha, 0.0, None) * extinction)
+    return np.minimum(opacity, 1.0 - 1e-6).astype(np.float32)
+
+
 # ----------------------------------------------------------------------------- images
 
 
@@ -155,7 +162,7 @@ def render_command(args: argparse.Namespace) -> int:
     rgba = stops_rgba()
     # Ramp alpha times density is extinction per unit length -> opacity of a unit slab.
     density = args.density if args.density else 4.0 / (2 * radius)
-    rgba[:, 3] = np.minimum(1.0 - np.exp(-rgba[:, 3] * density), 1.0 - 1e-6)
+    rgba[:, 3] = slab_opacity(rgba[:, 3], density)
     tf = amrstitch.TransferFunction(rgba, vmin, vmax, "log" if args.log else "linear")
     n = h.num_levels
     opacity = (list(args.opacity or []) + [1.0] * n)[:n]
