@@ -241,11 +241,18 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     });
 
     // 3. Bin into tiles (CSR).
+    // Cells an item stands for in this pass (a region's holes belong to finer cells).
     auto item_cubes = [&](const Item& it) -> uint64_t {
-        if (it.kind == kRegion) return static_cast<uint64_t>(regions[it.index].cubes.num_cells());
-        if (it.kind == kBlock)
+        if (it.kind == kBlock) {
             return static_cast<uint64_t>(blocks_.blocks[it.index].cubes.num_cells());
-        return 1;
+        }
+        if (it.kind != kRegion) return 1;
+        const RegularRegion& r = regions[it.index];
+        uint64_t n = static_cast<uint64_t>(r.cubes.num_cells());
+        if (it.skip_holes) {
+            for (const IndexBox& hb : r.holes) n -= static_cast<uint64_t>(hb.num_cells());
+        }
+        return n;
     };
     const int ts = settings_.tile_size;
     const int ntx = (W + ts - 1) / ts, nty = (H + ts - 1) / ts;
@@ -258,21 +265,13 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
             continue;
         }
         if (it.x0 > it.x1) continue;
+        const uint64_t n = item_cubes(it);
+        st.cells_projected += n;
         if (it.kind == kRegion) {
-            const RegularRegion& r = regions[it.index];
-            uint64_t n = static_cast<uint64_t>(r.cubes.num_cells());
-            if (it.skip_holes) {
-                for (const IndexBox& hb : r.holes) n -= static_cast<uint64_t>(hb.num_cells());
-            }
-            st.cells_projected += n;
             ++st.regions;
-        } else if (it.kind == kBlock) {
-            st.cells_projected += item_cubes(it);
-            st.explicit_cells += item_cubes(it);
-            ++st.dual_blocks;
         } else {
-            ++st.cells_projected;
-            ++st.explicit_cells;
+            st.explicit_cells += n;
+            if (it.kind == kBlock) ++st.dual_blocks;
         }
         for (int ty = it.y0 / ts; ty <= it.y1 / ts; ++ty) {
             for (int tx = it.x0 / ts; tx <= it.x1 / ts; ++tx) ++start_of[ty * ntx + tx + 1];
