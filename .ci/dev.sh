@@ -3,6 +3,8 @@
 #   bash .ci/dev.sh demo      set up, build, render the sample scene into out/
 #   bash .ci/dev.sh test      set up, build, run lint and the whole test suite
 #   bash .ci/dev.sh build     set up and build wheels + extension zip only
+#   bash .ci/dev.sh release   wheels and zips for every platform, checked (slow: Zig builds
+#                             its libc++ once per target, minutes each, cached in ~/.cache/zig)
 #   bash .ci/dev.sh devbuild  fast in-place build of amrstitch._core (PYTHONPATH=native/python)
 #   bash .ci/dev.sh lint      ruff + clang-format checks
 set -euo pipefail
@@ -22,6 +24,9 @@ find_python() {  # find_python 3.13 -> path of an interpreter of that version
 }
 
 BUILD_TOOLS=(numpy pybind11 "scikit-build-core>=0.10" ninja cmake pytest)
+# Zig compiles the portable wheels; auditwheel checks and tags them; the parsers read
+# the built binaries' headers (tests/test_wheel_binaries.py).
+WHEEL_TOOLS=("ziglang==0.17.*" "auditwheel==6.*" patchelf pyelftools pefile lief)
 # venv DIR PYVER PKG... : create DIR once, install packages only when the list changes.
 venv() {
     local dir=$1 ver=$2; shift 2
@@ -38,25 +43,18 @@ venv() {
 }
 
 setup() {
-    venv .venv 3.13 "${BUILD_TOOLS[@]}" "bpy==5.2.*" "openimageio>=3" ruff "clang-format==19.*" \
-        matplotlib "yt==4.4.*"
+    venv .venv 3.13 "${BUILD_TOOLS[@]}" "${WHEEL_TOOLS[@]}" "bpy==5.2.*" "openimageio>=3" ruff \
+        "clang-format==19.*" matplotlib "yt==4.4.*"
     venv .venv311 3.11 "${BUILD_TOOLS[@]}" "bpy==4.5.*" "openimageio>=3"
 }
 
-build_wheels() {
-    # Dev builds drop _core*.so into the package folder; never ship those in a wheel.
-    rm -f native/python/amrstitch/_core*.so
-    mkdir -p dist/wheels
-    local py
-    for py in .venv/bin/python .venv311/bin/python; do
-        rm -f build/wheel-tmp/*.whl
-        "$py" -m pip wheel --no-build-isolation --no-deps -q -w build/wheel-tmp ./native
-        "$py" .ci/retag_wheel.py build/wheel-tmp/*.whl dist/wheels
-    done
+build_wheels() {  # build_wheels [TARGETS]: linux-x64 (default), a comma list, or all
+    .venv/bin/python .ci/build_wheels.py --targets "${1:-linux-x64}"
     # The freshly built wheel is what Python code and tests import.
-    .venv/bin/python -m pip install -q --no-deps --force-reinstall dist/wheels/amrstitch-*cp313*.whl
+    .venv/bin/python -m pip install -q --no-deps --force-reinstall \
+        dist/wheels/amrstitch-*-cp313-*manylinux_2_28_x86_64.whl
     .venv311/bin/python -m pip install -q --no-deps --force-reinstall \
-        dist/wheels/amrstitch-*cp311*.whl
+        dist/wheels/amrstitch-*-cp311-*manylinux_2_28_x86_64.whl
 }
 
 build_extension() {
@@ -73,6 +71,9 @@ devbuild() {
         -Dpybind11_DIR="$("$py" -c 'import pybind11; print(pybind11.get_cmake_dir())')" >/dev/null
     cmake --build "build/dev-$tag"
     cp "build/dev-$tag"/_core*.so native/python/amrstitch/
+    # What the wheel build generates from the one version in blender_manifest.toml.
+    sed -n 's/^version = "\(.*\)"$/"""Written by the build from blender_manifest.toml'"'"'s version."""\n\n__version__ = "\1"/p' \
+        blender_manifest.toml >native/python/amrstitch/_version.py
 }
 
 lint() {
@@ -97,6 +98,10 @@ case "${1:-}" in
         exit $rc
         ;;
     build) setup; build_wheels; build_extension ;;
+    release)
+        setup; build_wheels all; build_extension
+        .venv/bin/python -m pytest tests/test_wheel_binaries.py tests/test_version.py -q
+        ;;
     devbuild) devbuild ;;
     lint) lint ;;
     *) sed -n '2,8p' "$0"; exit 2 ;;

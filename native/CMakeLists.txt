@@ -11,7 +11,15 @@ endif()
 
 option(AMRSTITCH_WERROR "Treat compiler warnings as errors" ON)
 
-find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
+if(CMAKE_CROSSCOMPILING)
+  # Cross builds (.ci/build_wheels.py) have no interpreter of the target: its headers
+  # (Python_INCLUDE_DIR), on Windows its import library (Python_LIBRARY), and the module
+  # suffix from SKBUILD_SOABI.
+  find_package(Python 3.11 REQUIRED COMPONENTS Development.Module)
+  set(PYBIND11_USE_CROSSCOMPILING ON)
+else()
+  find_package(Python 3.11 REQUIRED COMPONENTS Interpreter Development.Module)
+endif()
 set(PYBIND11_FINDPYTHON ON)
 find_package(pybind11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
@@ -24,9 +32,16 @@ add_library(amrstitch_core STATIC ${CORE_SOURCES})
 target_include_directories(amrstitch_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(amrstitch_core PUBLIC Threads::Threads)
 
-set(AMRSTITCH_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
-if(AMRSTITCH_WERROR)
-  list(APPEND AMRSTITCH_WARNINGS -Werror)
+if(MSVC)
+  set(AMRSTITCH_WARNINGS /W4 /permissive-)
+  if(AMRSTITCH_WERROR)
+    list(APPEND AMRSTITCH_WARNINGS /WX)
+  endif()
+else()
+  set(AMRSTITCH_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+  if(AMRSTITCH_WERROR)
+    list(APPEND AMRSTITCH_WARNINGS -Werror)
+  endif()
 endif()
 target_compile_options(amrstitch_core PRIVATE ${AMRSTITCH_WARNINGS})
 

@@ -45,10 +45,11 @@ class BlenderError(RuntimeError):
 
 
 def extension_zip() -> Path:
-    found = sorted((ROOT / "dist").glob(f"{ADDON_ID}-*.zip"))
+    # One zip per platform is built; this machine runs the linux-x64 one.
+    found = sorted((ROOT / "dist").glob(f"{ADDON_ID}-*-linux_x64.zip"))
     if len(found) != 1:
         raise FileNotFoundError(
-            f"expected one {ADDON_ID}-*.zip in dist/, found {found} "
+            f"expected one {ADDON_ID}-*-linux_x64.zip in dist/, found {found} "
             "(build it: bash .ci/dev.sh build)"
         )
     return found[0]

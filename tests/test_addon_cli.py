@@ -63,8 +63,8 @@ def test_blender_cli_command_renders_data_and_blend(tmp_path):
 
 
 def test_python_m_amrstitch_render_without_blender(tmp_path):
-    wheel = next((ROOT / "dist" / "wheels").glob(f"amrstitch-*-cp{sys.version_info[0]}"
-                                                  f"{sys.version_info[1]}-*.whl"))  # fmt: skip
+    py = f"cp{sys.version_info[0]}{sys.version_info[1]}"
+    wheel = next((ROOT / "dist" / "wheels").glob(f"amrstitch-*-{py}-*linux*_x86_64.whl"))
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)  # the built wheel, not a dev build
     out = tmp_path / "out"

@@ -8,6 +8,7 @@ from ._core import (  # render
     RenderControl,
     TransferFunction,
 )
+from ._version import __version__ as __version__  # written by the build from blender_manifest.toml
 from .io import load, save_npz, write_plotfile  # readers
 from .render import RenderPass, render, render_image  # render
 
@@ -15,4 +16,3 @@ __all__ = ["Hierarchy", "HierarchyError", "Mesh"]
 __all__ += ["load", "save_npz", "write_plotfile"]  # readers
 __all__ += ["Camera", "RenderControl", "RenderPass", "TransferFunction"]  # render
 __all__ += ["render", "render_image"]  # render
-__version__ = "0.1.0"

@@ -1,0 +1,180 @@
+#!/usr/bin/env python3
+"""Build the amrstitch wheels for every platform Blender ships for, with Zig as compiler.
+
+Zig (the `ziglang` package from PyPI) compiles C++ for any target from this machine,
+with its own libc++ linked statically and, on Linux, against the glibc 2.28 symbol set,
+so the wheels need no container and no libstdc++ of the build machine. Each target
+builds with the local CPython 3.11 and 3.13 (`.venv311`, `.venv`): an extension module
+only needs the headers of its Python version, and they are the same for every CPU.
+
+    .venv/bin/python .ci/build_wheels.py                 # linux-x64 (what this machine runs)
+    .venv/bin/python .ci/build_wheels.py --targets all   # every platform, 5 x 2 wheels
+
+Linux wheels are checked and tagged by `auditwheel repair --plat manylinux_2_28_<arch>`
+(it refuses a wheel that needs a newer glibc or any library outside the policy); the
+others get their tag from the target. The finished wheels land in dist/wheels.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import cross_python  # noqa: E402  (.ci/cross_python.py: headers and import library)
+import zig_toolchain  # noqa: E402  (.ci/zig_toolchain.py: CMake toolchain files)
+
+ROOT = Path(__file__).resolve().parent.parent
+WHEELS = ROOT / "dist" / "wheels"
+PYTHONS = {"311": ROOT / ".venv311" / "bin" / "python", "313": ROOT / ".venv" / "bin" / "python"}
+MACOS_MIN = "11.0"  # bpy 4.2's own macOS wheels are tagged macosx_11_0 (x86_64 and arm64)
+
+
+@dataclass(frozen=True)
+class Target:
+    """One platform of Blender's extension list and how to build for it."""
+
+    platform: str  # Blender's name: linux-x64, macos-arm64, windows-x64, ...
+    zig: str  # Zig target triple (with the minimum OS / glibc version)
+    system: str  # CMAKE_SYSTEM_NAME
+    processor: str  # CMAKE_SYSTEM_PROCESSOR
+    wheel_plat: str  # the platform tag of the wheel
+    ext_suffix: str  # extension suffix, {v} = 311 / 313
+
+    def owns(self, plat_tag: str) -> bool:
+        """Whether a wheel platform tag is this target's (any glibc or macOS version)."""
+        os_part, arch = self.wheel_plat.split("_", 1)[0], self.wheel_plat.rsplit("_", 1)[-1]
+        if self.system == "Linux":
+            os_part, arch = "linux", self.wheel_plat.removeprefix("linux_")
+        return plat_tag.endswith("_" + arch) and os_part in plat_tag
+
+    @property
+    def audit_plat(self) -> str | None:
+        """The manylinux policy auditwheel checks Linux wheels against."""
+        if self.system != "Linux":
+            return None
+        return "manylinux_2_28_" + self.wheel_plat.removeprefix("linux_")
+
+
+TARGETS = {
+    t.platform: t
+    for t in (
+        Target("linux-x64", "x86_64-linux-gnu.2.28", "Linux", "x86_64", "linux_x86_64",
+               ".cpython-{v}-x86_64-linux-gnu.so"),
+        Target("linux-arm64", "aarch64-linux-gnu.2.28", "Linux", "aarch64", "linux_aarch64",
+               ".cpython-{v}-aarch64-linux-gnu.so"),
+        Target("macos-arm64", f"aarch64-macos.{MACOS_MIN}", "Darwin", "arm64",
+               f"macosx_{MACOS_MIN.replace('.', '_')}_arm64", ".cpython-{v}-darwin.so"),
+        Target("macos-x64", f"x86_64-macos.{MACOS_MIN}", "Darwin", "x86_64",
+               f"macosx_{MACOS_MIN.replace('.', '_')}_x86_64", ".cpython-{v}-darwin.so"),
+        Target("windows-x64", "x86_64-windows-gnu", "Windows", "AMD64", "win_amd64",
+               ".cp{v}-win_amd64.pyd"),
+    )
+}  # fmt: skip
+
+
+def build_one(target: Target, py: str, tmp: Path) -> Path:
+    """Build the wheel of one (target, Python) into tmp; return its path."""
+    python = PYTHONS[py]
+    include = Path(
+        subprocess.check_output(
+            [python, "-c", "import sysconfig; print(sysconfig.get_path('include'))"], text=True
+        ).strip()
+    )
+    toolchain = zig_toolchain.write(ROOT / "build" / "zig" / target.platform, target)
+    suffix = target.ext_suffix.format(v=py)
+    defines = {"AMRSTITCH_WERROR": "ON"}
+    env = dict(os.environ, CMAKE_TOOLCHAIN_FILE=str(toolchain), CMAKE_BUILD_PARALLEL_LEVEL="2")
+    if target.platform != host_platform():
+        env["_PYTHON_HOST_PLATFORM"] = target.wheel_plat  # the wheel's platform tag
+        env["SETUPTOOLS_EXT_SUFFIX"] = suffix  # the module's file name (SKBUILD_SOABI)
+        stage = ROOT / "build" / "cross-python" / f"{target.platform}-cp{py}"
+        defines["Python_INCLUDE_DIR"] = str(cross_python.include_dir(include, target, stage))
+        if target.system == "Windows":
+            defines["Python_LIBRARY"] = str(
+                cross_python.import_library(py, stage, linux_module(py), zig_toolchain.zig())
+            )
+    args = [f"-Ccmake.define.{k}={v}" for k, v in defines.items()]
+    args.append(f"-Cbuild-dir={ROOT / 'build' / 'native' / f'{target.platform}-cp{py}'}")
+    for old in tmp.glob("*.whl"):
+        old.unlink()
+    subprocess.run(
+        [python, "-m", "pip", "wheel", "--no-build-isolation", "--no-deps", "-q",
+         "-w", str(tmp), *args, str(ROOT / "native")],
+        check=True, env=env, cwd=ROOT,
+    )  # fmt: skip
+    (built,) = tmp.glob("*.whl")
+    return built
+
+
+def host_platform() -> str:
+    machine = sysconfig.get_platform()  # e.g. linux-x86_64
+    return {"linux-x86_64": "linux-x64", "linux-aarch64": "linux-arm64"}.get(machine, machine)
+
+
+def linux_module(py: str) -> Path:
+    """The linux-x64 _core of this Python (its Python imports list the C API it uses)."""
+    found = sorted((ROOT / "build" / "native" / f"linux-x64-cp{py}").glob("_core*.so"))
+    if not found:
+        raise SystemExit(f"build_wheels: build linux-x64 cp{py} before windows-x64")
+    return found[0]
+
+
+def finish(built: Path, target: Target) -> Path:
+    """Check and tag a Linux wheel with auditwheel; move any wheel into dist/wheels."""
+    name, ver, py_tag, abi_tag, _ = built.name[: -len(".whl")].split("-")
+    for old in WHEELS.glob(f"{name}-{ver}-{py_tag}-{abi_tag}-*.whl"):
+        if target.owns(old.name[: -len(".whl")].split("-")[-1]):
+            old.unlink()
+    if target.audit_plat is None:
+        out = WHEELS / built.name
+        shutil.move(built, out)
+        return out
+    env = dict(os.environ)  # auditwheel runs patchelf (pip `patchelf`) from PATH
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
+    audit = subprocess.run(
+        [sys.executable, "-m", "auditwheel", "repair", "--plat", target.audit_plat,
+         "--only-plat", "-w", str(WHEELS), str(built)],
+        env=env, capture_output=True, text=True,
+    )  # fmt: skip
+    if audit.returncode != 0:
+        raise SystemExit(f"build_wheels: auditwheel refused {built.name}:\n{audit.stderr}")
+    return WHEELS / f"{name}-{ver}-{py_tag}-{abi_tag}-{target.audit_plat}.whl"
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument(
+        "--targets", default="linux-x64", help=f"comma-separated, or 'all': {', '.join(TARGETS)}"
+    )
+    parser.add_argument("--pythons", default="311,313", help="comma-separated: 311, 313")
+    a = parser.parse_args(argv)
+    names = list(TARGETS) if a.targets == "all" else a.targets.split(",")
+    unknown = [n for n in names if n not in TARGETS]
+    if unknown:
+        raise SystemExit(f"build_wheels: unknown target(s) {unknown}; known: {list(TARGETS)}")
+    # Windows needs the C API list of the linux-x64 build of the same Python.
+    names.sort(key=lambda n: list(TARGETS).index(n))
+    # Dev builds drop _core*.so into the package folder; never ship those in a wheel.
+    for stray in (ROOT / "native" / "python" / "amrstitch").glob("_core*"):
+        stray.unlink()
+    WHEELS.mkdir(parents=True, exist_ok=True)
+    tmp = ROOT / "build" / "wheel-tmp"
+    tmp.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        for py in a.pythons.split(","):
+            start = time.monotonic()
+            out = finish(build_one(TARGETS[name], py, tmp), TARGETS[name])
+            print(f"build_wheels: {out.relative_to(ROOT)} ({time.monotonic() - start:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
