@@ -7,9 +7,10 @@ import bpy
 import numpy as np
 from bpy.props import StringProperty
 
-from amrstitch.cli import file_stem, write_pass
+from amrstitch.cli import file_stem
 
 from . import render_job
+from .image_files import write_pass  # OpenImageIO when importable, else Blender's API
 from .worker import RenderWorker
 
 
