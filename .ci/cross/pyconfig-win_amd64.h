@@ -32,7 +32,7 @@
 typedef long long Py_ssize_t;
 #define PY_SSIZE_T_MAX LLONG_MAX
 #define HAVE_PY_SSIZE_T 1
-typedef int pid_t;
+/* pid_t comes from MinGW's <sys/types.h> (64 bits there). */
 
 #define SIZEOF_SHORT 2
 #define SIZEOF_INT 4
@@ -51,7 +51,7 @@ typedef int pid_t;
 #define SIZEOF_HKEY 8
 #define SIZEOF_WCHAR_T 2
 #define SIZEOF__BOOL 1
-#define SIZEOF_PID_T SIZEOF_INT
+#define SIZEOF_PID_T 8
 #define LONG_BIT 32
 #define WORD_BIT 32
 #define HAVE_LARGEFILE_SUPPORT
