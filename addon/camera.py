@@ -17,18 +17,23 @@ def render_size(scene: bpy.types.Scene) -> tuple[int, int]:
 
 
 def camera_matrices(
-    scene: bpy.types.Scene, data_to_world: Matrix | None = None
+    scene: bpy.types.Scene,
+    data_to_world: Matrix | None = None,
+    depsgraph: bpy.types.Depsgraph | None = None,
+    camera: bpy.types.Object | None = None,
 ) -> tuple[np.ndarray, np.ndarray, int, int]:
     """(data_to_camera 4x4, projection 4x4, width, height) of the scene camera.
 
     data_to_world places the dataset in the world (the dataset's root empty); the
     renderer works in data coordinates, so it is folded into the view matrix.
+    depsgraph: the evaluated state to read (a render engine's; default: the context's);
+    camera: another camera object than the scene's (a render's camera override).
     """
-    cam = scene.camera
+    cam = camera or scene.camera
     if cam is None or cam.type != "CAMERA":
         raise ValueError("The scene has no camera (set Scene > Camera)")
     width, height = render_size(scene)
-    depsgraph = bpy.context.evaluated_depsgraph_get()
+    depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
     cam_eval = cam.evaluated_get(depsgraph)
     projection = cam_eval.calc_matrix_camera(
         depsgraph,

@@ -3,10 +3,10 @@
 import math
 
 import bpy
-from bpy.props import FloatProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
-from . import boxes, dataset, transfer
+from . import boxes, dataset, series_steps, transfer
 from .properties import KEY_FIELD, KEY_FIELDS, KEY_PATH, KEY_TIME
 
 
@@ -95,17 +95,38 @@ class IMPORT_SCENE_OT_amr_hierarchy(bpy.types.Operator, ImportHelper):
     max_level: IntProperty(
         name="Max Level", description="Finest level to load (-1: all)", default=-1, min=-1
     )
+    sequence: BoolProperty(
+        name="Time Series",
+        description="Import the numbered siblings too (plotfile folders, fort.qNNNN, .npz) "
+        "as a series bound to the timeline, one step per frame from the start frame",
+        default=False,
+    )
+
+    def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
+        # The dialog offers the series by default; a dropped file only if it has siblings.
+        if self.properties.is_property_set("filepath"):  # drag and drop onto the 3D View
+            path = dataset.normalise_path(self.filepath)
+            if not self.properties.is_property_set("sequence"):
+                self.sequence = series_steps.has_siblings(path)
+            return context.window_manager.invoke_props_dialog(self, title=path)
+        if not self.properties.is_property_set("sequence"):
+            self.sequence = True
+        return super().invoke(context, event)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         path = dataset.normalise_path(bpy.path.abspath(self.filepath))  # "//" = .blend dir
         max_level = None if self.max_level < 0 else self.max_level
         try:
+            steps, times, index = series_steps.plan_import(path, self.sequence, context.scene)
+            path = steps[index].path
             hierarchy = dataset.hierarchy(path, self.field or None, max_level)
         except Exception as exc:  # the core's message is what the user needs to see
             self.report({"ERROR"}, f"{exc}")
             return {"CANCELLED"}
         coll = build_dataset(context, hierarchy, path, self.scale)
         coll.amr.max_level = self.max_level
+        series_steps.bind(coll, steps, times, context.scene.frame_start)
+        coll.amr_series.shown = index
         if not bpy.app.background:
             use_object_colour_for_wires(context)
         self.report({"INFO"}, f"Imported {coll.name}: {hierarchy.num_levels} levels")

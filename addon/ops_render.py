@@ -10,6 +10,7 @@ from bpy.props import StringProperty
 from amrstitch.cli import file_stem, write_pass
 
 from . import render_job
+from .path_props import BLEND_RELATIVE
 from .worker import RenderWorker
 
 
@@ -59,6 +60,19 @@ def render_to_files(
     return written
 
 
+def render_blocked(scene: bpy.types.Scene | None, running: bool) -> str:
+    """Why Render AMR cannot run now ('' if it can): shown on the greyed-out entry."""
+    if running:
+        return "An AMR render is running (Esc cancels it)"
+    if scene is None:
+        return "No scene"
+    if render_job.active_dataset(scene) is None:
+        return "No AMR dataset in the scene (File > Import > AMR Hierarchy)"
+    if scene.camera is None:
+        return "The scene has no camera (add one and make it the scene camera)"
+    return ""
+
+
 def _image_editors(context: bpy.types.Context) -> list[bpy.types.Area]:
     return [
         area
@@ -93,6 +107,7 @@ class AMR_OT_render(bpy.types.Operator):
         name="Output Folder",
         description="Where background renders write the passes (default: the scene's)",
         subtype="DIR_PATH",
+        options=BLEND_RELATIVE,
     )
 
     _running = False  # one interactive render at a time
@@ -100,12 +115,10 @@ class AMR_OT_render(bpy.types.Operator):
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
         scene = context.scene
-        return (
-            not cls._running
-            and scene is not None
-            and scene.camera is not None
-            and render_job.active_dataset(scene) is not None
-        )
+        why = render_blocked(scene, cls._running)
+        if why:
+            cls.poll_message_set(why)
+        return not why
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         if bpy.app.background or context.window is None:
@@ -171,11 +184,21 @@ class AMR_OT_render(bpy.types.Operator):
         context.window_manager.progress_update(worker.progress)
         return self._finish(context) if worker.finished else {"RUNNING_MODAL"}
 
-    def _finish(self, context: bpy.types.Context) -> set[str]:
-        wm = context.window_manager
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
+    def cancel(self, context: bpy.types.Context) -> None:
+        """Blender drops the modal operator (file loaded, window closed): stop the core
+        and release the timer, so the operator never stays greyed out."""
+        self._worker.cancel()
+        self._stop(context)
+
+    def _stop(self, context: bpy.types.Context) -> None:
+        if getattr(self, "_timer", None) is not None:
+            context.window_manager.event_timer_remove(self._timer)
+            self._timer = None
+            context.window_manager.progress_end()
         AMR_OT_render._running = False
+
+    def _finish(self, context: bpy.types.Context) -> set[str]:
+        self._stop(context)
         worker = self._worker
         if worker.error is not None:
             self.report({"ERROR"}, worker.error)

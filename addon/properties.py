@@ -11,6 +11,8 @@ from bpy.props import (
     StringProperty,
 )
 
+from .path_props import BLEND_RELATIVE
+
 # No `from __future__ import annotations` here: bpy reads property annotations live.
 
 # Facts about the imported file live as plain custom properties on the collection, so
@@ -161,6 +163,7 @@ class AMRSceneSettings(bpy.types.PropertyGroup):
         description="Folder for the passes written by background renders",
         default="//amr_render",
         subtype="DIR_PATH",
+        options=BLEND_RELATIVE,
     )
 
 

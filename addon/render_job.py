@@ -9,7 +9,7 @@ import numpy as np
 
 from amrstitch.cli import slab_opacity  # shared with the batch CLI
 
-from . import camera, dataset, transfer
+from . import camera, dataset, series_steps, transfer
 
 
 @dataclass
@@ -34,6 +34,10 @@ class RenderSnapshot:
     samples_per_cell: int
     mapping: str
     check_watertight: bool = False
+    background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # premultiplied
+    frame: float = 0.0
+    step: int = 0
+    num_steps: int = 1
     extra: dict = field(default_factory=dict)
 
 
@@ -42,14 +46,29 @@ def active_dataset(scene: bpy.types.Scene) -> bpy.types.Collection | None:
     return coll if coll is not None and coll.amr.is_dataset else None
 
 
-def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -> RenderSnapshot:
-    """Read the dataset's settings and the scene camera (call on the main thread)."""
+def snapshot(
+    scene: bpy.types.Scene,
+    coll: bpy.types.Collection | None = None,
+    depsgraph: bpy.types.Depsgraph | None = None,
+    camera_object: bpy.types.Object | None = None,
+    frame: float | None = None,
+) -> RenderSnapshot:
+    """Read the dataset's settings and the scene camera (call on the main thread, or on
+    a render engine's thread with its depsgraph). The step is the one of `frame`
+    (default: the scene's current frame)."""
     coll = coll or active_dataset(scene)
     if coll is None:
         raise ValueError("No AMR dataset in the scene (File > Import > AMR Hierarchy)")
     s = coll.amr
-    data_to_world = s.root.matrix_world.copy() if s.root else None
-    view, projection, width, height = camera.camera_matrices(scene, data_to_world)
+    frame = float(scene.frame_current if frame is None else frame)
+    step = series_steps.step_index(coll, frame)
+    path = series_steps.resolve_step(coll, step)
+    depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
+    root = s.root.evaluated_get(depsgraph) if s.root else None
+    data_to_world = root.matrix_world.copy() if root else None
+    view, projection, width, height = camera.camera_matrices(
+        scene, data_to_world, depsgraph, camera_object
+    )
     # The ramp's alpha times density is extinction per world unit; the renderer wants
     # the opacity of a slab one data unit thick.
     data_unit = float(np.mean(data_to_world.to_scale())) if data_to_world else 1.0
@@ -61,7 +80,7 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
         raise ValueError("Log scale needs a positive value range")
     return RenderSnapshot(
         name=coll.name,
-        path=coll["amr_path"],
+        path=path,
         field=s.field or None,
         max_level=None if s.max_level < 0 else s.max_level,
         view=view,
@@ -78,6 +97,9 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
         samples_per_cell=s.samples_per_cell,
         mapping=s.mapping.lower(),
         check_watertight=s.check_watertight,
+        frame=frame,
+        step=step,
+        num_steps=len(series_steps.step_paths(coll)),
     )
 
 
@@ -105,6 +127,7 @@ def passes(snap: RenderSnapshot, control: object) -> Iterator[object]:
         mapping=snap.mapping,
         control=control,
         check_watertight=snap.check_watertight,
+        background=snap.background,
     )
 
 

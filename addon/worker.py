@@ -7,7 +7,7 @@ modal timer) to take the passes that are done, and shows them.
 import queue
 import threading
 
-from . import render_job
+from . import dataset, render_job
 
 
 class RenderWorker:
@@ -30,6 +30,9 @@ class RenderWorker:
 
     def _run(self) -> None:
         try:
+            # One pass per level of this step (a series' steps may differ).
+            snap = self.snap
+            self.num_passes = dataset.hierarchy(snap.path, snap.field, snap.max_level).num_levels
             for rendered in render_job.passes(self.snap, self.control):
                 if self.control.cancelled:
                     break  # a pass that ended after cancel may be incomplete

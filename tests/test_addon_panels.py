@@ -36,18 +36,26 @@ class Layout:
         if name not in data.bl_rna.properties:
             problems.append("no ramp " + name)
 
-panels = [getattr(bpy.types, n) for n in dir(bpy.types) if n.startswith("VIEW3D_PT_amr")]
+panels = [getattr(bpy.types, n) for n in dir(bpy.types)
+          if n.startswith(("VIEW3D_PT_amr", "RENDER_PT_amr"))]  # fmt: skip
 ctx = bpy.context
 def draw_all():
     drawn = []
     for cls in panels:
         if cls.poll(ctx):
-            cls.draw(types.SimpleNamespace(layout=Layout(), settings=cls.settings), ctx)
+            settings = getattr(cls, "settings", None)
+            cls.draw(types.SimpleNamespace(layout=Layout(), settings=settings), ctx)
             drawn.append(cls.__name__)
     return drawn
 RESULT["before"] = draw_all()
 bpy.ops.import_scene.amr_hierarchy(filepath=ARGS["path"])
 RESULT["after"] = draw_all()
+# A series, with the AMR Stitch engine: the series settings and the render panels too.
+bpy.context.scene.render.engine = "AMR_STITCH"
+bpy.ops.import_scene.amr_hierarchy(filepath=ARGS["path"], sequence=True)
+for mapping in ("FRAMES", "TIME"):
+    bpy.context.scene.amr.dataset.amr_series.mapping = mapping
+    RESULT["engine_" + mapping] = draw_all()
 RESULT["calls"] = calls
 RESULT["problems"] = problems
 RESULT["import_menu"] = [f.__name__ for f in bpy.types.TOPBAR_MT_file_import._dyn_ui_initialize()]
@@ -59,12 +67,16 @@ def test_panels_draw_with_valid_properties_operators_and_icons():
     r = run_in_blender(SCRIPT, args={"path": str(FRAME0)})
     assert r["problems"] == []
     assert r["before"] == ["VIEW3D_PT_amr_dataset"]  # only the import button then
-    assert len(r["after"]) == 5
+    assert len(r["after"]) == 6  # dataset, transfer, levels, quality, render, series
+    assert len(r["engine_FRAMES"]) == 8  # and the engine's two in Properties > Render
     drawn = {tuple(c) for c in r["calls"]}
     for prop in ("dataset", "field", "value_min", "value_max", "value_scale", "density",
                  "opacity", "saturation", "show_boxes", "samples_per_cell", "mapping",
-                 "order", "output_dir"):  # fmt: skip
+                 "order", "output_dir", "film_transparent", "frame_start", "frames_per_step",
+                 "mapping", "time_start", "time_per_frame"):  # fmt: skip
         assert ("prop", prop) in drawn, prop
     assert ("ramp", "color_ramp") in drawn
     assert ("operator", "amr.render") in drawn and ("operator", "amr.reset_range") in drawn
+    for op in ("amr.reload", "amr.relocate", "amr.series_frame_range"):
+        assert ("operator", op) in drawn, op
     assert "menu_import" in r["import_menu"] and "menu_render" in r["render_menu"]

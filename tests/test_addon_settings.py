@@ -1,5 +1,7 @@
 """Dataset settings live in the .blend: they survive save and reload; box visibility."""
 
+from pathlib import Path
+
 import pytest
 
 from blender_harness import data_dir, run_in_blender
@@ -36,6 +38,7 @@ RESULT["reloaded"] = {
     "hidden": [c.hide_viewport for c in coll.children],
     "ramp": [[e.position, list(e.color)] for e in s.ramp.color_ramp.elements],
     "path": coll["amr_path"], "max_level": s.max_level,
+    "resolved": bpy.path.abspath(coll["amr_path"]),
 }
 bpy.ops.amr.reset_range()
 RESULT["reset"] = [s.value_min, s.value_max]
@@ -63,7 +66,9 @@ def test_settings_saved_in_blend(tmp_path):
     assert back["hidden"] == [False, True]
     assert [round(p, 6) for p, _ in back["ramp"]] == [0.0, 0.4, 1.0]
     assert [round(c, 6) for c in back["ramp"][1][1]] == [0.9, 0.5, 0.1, 0.5]
-    assert back["path"] == str(FRAME3.resolve())
+    # Stored relative to the .blend, as Blender stores images; it resolves to the file.
+    assert back["path"].startswith("//")
+    assert Path(back["resolved"]).resolve() == FRAME3.resolve()
     assert r["reset"] == imp["data"]
     assert r["density_reset"] == pytest.approx(r["density_data"], rel=1e-6)
     assert r["density_reset"] != pytest.approx(imp["data"], rel=1e-3)

@@ -1,5 +1,6 @@
 """amrstitch: crack-free volume rendering of adaptive mesh refinement data."""
 
+from . import series  # time series: discovery, header times, the step cache
 from ._core import (  # render
     Camera,
     Hierarchy,
@@ -15,4 +16,5 @@ __all__ = ["Hierarchy", "HierarchyError", "Mesh"]
 __all__ += ["load", "save_npz", "write_plotfile"]  # readers
 __all__ += ["Camera", "RenderControl", "RenderPass", "TransferFunction"]  # render
 __all__ += ["render", "render_image"]  # render
+__all__ += ["series"]
 __version__ = "0.1.0"
