@@ -226,8 +226,10 @@ def make_paths_relative(blend_path: str) -> int:
         coll[KEY_STEPS] = [rel(p) for p in absolute]
         if KEY_PATH in coll:
             shown = coll.amr_series.shown
-            coll[KEY_PATH] = coll[KEY_STEPS][shown] if 0 <= shown < len(paths) else rel(
-                dataset.resolve(str(coll[KEY_PATH]))
+            coll[KEY_PATH] = (
+                coll[KEY_STEPS][shown]
+                if 0 <= shown < len(paths)
+                else rel(dataset.resolve(str(coll[KEY_PATH])))
             )
     return changed
 
