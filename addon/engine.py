@@ -151,15 +151,20 @@ def run_passes(
     return shown
 
 
+# Generic panels that do not apply: no stereo views, no scene geometry to simplify.
+_NOT_SUPPORTED = {"RENDER_PT_stereoscopy", "RENDER_PT_simplify"}
+
+
 def _compatible_panels() -> list[type]:
     """Blender's engine-neutral panels (format, frame range, output, colour management,
-    ...): those that list the Blender renderer among their compatible engines."""
+    camera lens, ...): those that list the Blender renderer among their engines."""
     out = []
     for name in dir(bpy.types):
         cls = getattr(bpy.types, name, None)
         engines = getattr(cls, "COMPAT_ENGINES", None)
         if isinstance(engines, set) and "BLENDER_RENDER" in engines:
-            out.append(cls)
+            if name not in _NOT_SUPPORTED and not name.startswith("RENDER_PT_simplify"):
+                out.append(cls)
     return out
 
 

@@ -2,9 +2,10 @@
 
 Blender picks a FileHandler by the dropped file's extension only (the text after the
 last dot, exact, case-insensitive; at most 511 characters of them). So .npz files and
-AMRClaw frames fort.q0000 to fort.q0069 and fort.t0000 to fort.t0009 are covered; a
-plotfile's Header has no extension and cannot be matched by any FileHandler: import
-it with File > Import > AMR Hierarchy.
+AMRClaw frames fort.q0000 to fort.q0071 are covered; a plotfile's Header (and its
+folder) has no extension, and no FileHandler can match it: import a plotfile with
+File > Import > AMR Hierarchy. A dropped file opens the import options with Time
+Series on when it has numbered siblings.
 """
 
 import bpy

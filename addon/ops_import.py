@@ -130,6 +130,10 @@ class IMPORT_SCENE_OT_amr_hierarchy(bpy.types.Operator, ImportHelper):
         if not bpy.app.background:
             use_object_colour_for_wires(context)
         self.report({"INFO"}, f"Imported {coll.name}: {hierarchy.num_levels} levels")
+        if len(steps) > 1:
+            first, last = series_steps.frame_range(coll)
+            self.report({"INFO"}, f"{coll.name}: a series of {len(steps)} steps, frames "
+                        f"{first}-{last} (AMR > Series and Files)")  # fmt: skip
         return {"FINISHED"}
 
 

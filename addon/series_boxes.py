@@ -79,7 +79,10 @@ def _add_level(coll: bpy.types.Collection, level: int) -> None:
 
 def show_scene_frame(scene: bpy.types.Scene) -> int:
     """Every series dataset shows the step of the scene's frame; returns how many
-    changed."""
+    changed. Not while an interactive render runs: its frame changes come from the
+    render thread, and the engine finds each frame's step itself."""
+    if not bpy.app.background and bpy.app.is_job_running("RENDER"):
+        return 0
     changed = 0
     for coll in series_steps.datasets():
         if len(series_steps.step_paths(coll)) > 1:

@@ -73,6 +73,24 @@ RESULT["material_stays"] = level_objects()[0].data.materials[0].name == material
 RESULT["levels_after"] = len(coll.amr.levels)
 RESULT["handlers"] = [h.__name__ for h in bpy.app.handlers.frame_change_post]
 
+# Mapped by simulation time (0.05 per frame from t = 0): frames 1..5 show steps
+# 0, 0, 1, 1, 2 (t = 0, 0.05, 0.1, 0.15, 0.2); then back to one step per frame.
+b = coll.amr_series
+b.mapping, b.time_start, b.time_per_frame = "TIME", 0.0, 0.05
+by_time = {}
+for f in range(1, 6):
+    scene.frame_set(f)
+    by_time[f] = mod("series_steps").step_index(coll, f)
+    by_time[f] = [by_time[f], len(level_objects()[1].data.edges)]
+RESULT["by_time"] = by_time
+RESULT["time_range"] = list(mod("series_steps").frame_range(coll))
+b.mapping = "FRAMES"
+RESULT["frame_range"] = list(mod("series_steps").frame_range(coll))
+RESULT["siblings"] = [mod("series_steps").has_siblings(p) for p in (ARGS["claw"], ARGS["single"])]
+RESULT["compat"] = [ "AMR_STITCH" in getattr(bpy.types, n).COMPAT_ENGINES
+                    for n in ("RENDER_PT_format", "RENDER_PT_output", "RENDER_PT_color_management",
+                              "DATA_PT_lens")]  # fmt: skip
+
 # --- animation: frames 1-3 into numbered PNGs (Blender writes and colour-manages them)
 scene.render.image_settings.file_format = "PNG"
 scene.render.image_settings.color_mode = "RGBA"
@@ -286,6 +304,7 @@ def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender
         "moved": str(tmp_path / "moved"),
         "claw": str(CLAW / "fort.q0003"),
         "hundred": str(hundred / "plt00042"),
+        "single": str(data_dir() / "amrex" / "plt_eb_3d"),
     }
     r = run_in_blender(SCRIPT, blender=blender, args=args, timeout=600)
     assert r["engine"]
@@ -301,6 +320,11 @@ def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender
         assert got[: len(counts)] == [12 * n for n in counts][: len(got)], (frame, got)
     assert r["objects_stay"] and r["material_stays"] and r["levels_after"] == 3
     assert r["handlers"].count("frame_change_post") == 1
+    by_time = {int(k): v for k, v in r["by_time"].items()}
+    assert [by_time[f][0] for f in range(1, 6)] == [0, 0, 1, 1, 2]
+    assert [by_time[f][1] for f in range(1, 6)] == [12 * expected[s][1] for s in (0, 0, 1, 1, 2)]
+    assert r["time_range"] == [1, 5] and r["frame_range"] == [1, 3]
+    assert r["siblings"] == [True, False] and all(r["compat"])
     cams = {int(k): v for k, v in r["cams"].items()}
     assert cams[1] != cams[2] != cams[3] and cams[3] == cams[7]
 
@@ -373,7 +397,8 @@ def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender
     assert "No AMR dataset" in r["poll_message"]
     assert r["hundred_steps"] == 100 and r["hundred_seconds"] < 1.0, r["hundred_seconds"]
     assert r["cache_mib"] >= 64 and r["cache_limit"] == 77 << 20
-    assert ".npz" in r["fh"].split(";") and ".q0003" in r["fh"].split(";")
+    extensions = r["fh"].split(";")
+    assert extensions[0] == ".npz" and extensions[1:] == [f".q{n:04d}" for n in range(72)]
     assert sorted(r["handlers_before_off"]) == ["frame_change_post", "load_post", "save_pre"]
     assert r["handlers_off"] == [] and not r["engine_off"]
     assert r["enable"] == ["FINISHED"] and r["enabled"]
