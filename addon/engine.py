@@ -120,6 +120,34 @@ class AMRRenderEngine(bpy.types.RenderEngine):
         if worker.error is not None:
             self._fail(worker.error)
 
+    # --- Rendered shading in the 3D View (see viewport.py)
+    def view_update(self, _context: bpy.types.Context, _depsgraph: bpy.types.Depsgraph) -> None:
+        pass  # view_draw compares what it would render with what is running
+
+    def view_draw(self, context: bpy.types.Context, depsgraph: bpy.types.Depsgraph) -> None:
+        from . import viewport  # it imports this module
+
+        if getattr(self, "_viewport", None) is None:
+            self._viewport = viewport.ViewportRender()
+            self._drawing = viewport.ViewportDrawing()
+        region, rv3d = context.region, context.region_data
+        running = self._viewport.update(
+            depsgraph.scene.original,
+            depsgraph,
+            rv3d.view_matrix,
+            rv3d.window_matrix,
+            region.width,
+            region.height,
+        )
+        self._drawing.draw(self, depsgraph.scene, self._viewport, region.width, region.height)
+        if running:
+            self.tag_redraw()  # poll again for the next pass
+
+    def __del__(self) -> None:
+        view = getattr(self, "_viewport", None)
+        if view is not None:
+            view.stop()
+
     def _fail(self, message: str) -> None:
         self.report({"ERROR"}, f"AMR Stitch: {message}")
         if not bpy.app.background and hasattr(self, "error_set"):

@@ -52,10 +52,12 @@ def snapshot(
     depsgraph: bpy.types.Depsgraph | None = None,
     camera_object: bpy.types.Object | None = None,
     frame: float | None = None,
+    view_override: tuple | None = None,
 ) -> RenderSnapshot:
     """Read the dataset's settings and the scene camera (call on the main thread, or on
     a render engine's thread with its depsgraph). The step is the one of `frame`
-    (default: the scene's current frame)."""
+    (default: the scene's current frame). view_override: (world_to_view, projection,
+    width, height) instead of the scene camera (a 3D View's own view)."""
     coll = coll or active_dataset(scene)
     if coll is None:
         raise ValueError("No AMR dataset in the scene (File > Import > AMR Hierarchy)")
@@ -66,9 +68,14 @@ def snapshot(
     depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
     root = s.root.evaluated_get(depsgraph) if s.root else None
     data_to_world = root.matrix_world.copy() if root else None
-    view, projection, width, height = camera.camera_matrices(
-        scene, data_to_world, depsgraph, camera_object
-    )
+    if view_override is not None:
+        world_to_view, proj, width, height = view_override
+        view = world_to_view @ data_to_world if data_to_world else world_to_view
+        view, projection = np.array(view, dtype=np.float64), np.array(proj, dtype=np.float64)
+    else:
+        view, projection, width, height = camera.camera_matrices(
+            scene, data_to_world, depsgraph, camera_object
+        )
     # The ramp's alpha times density is extinction per world unit; the renderer wants
     # the opacity of a slab one data unit thick.
     data_unit = float(np.mean(data_to_world.to_scale())) if data_to_world else 1.0

@@ -155,6 +155,29 @@ def reference(frame, path):
     return out.image
 np.save(tmp + "/ref_frame2.npy", reference(2, ARGS["series"][1]))
 
+# Rendered shading in a 3D View looking through the camera: the same picture; a new
+# setting restarts the render, an unchanged view keeps it.
+viewport = mod("viewport")
+view = viewport.ViewportRender()
+def view_through_camera():
+    dg = bpy.context.evaluated_depsgraph_get()
+    cam_eval = scene.camera.evaluated_get(dg)
+    w, h = ARGS["size"]
+    proj = cam_eval.calc_matrix_camera(dg, x=w, y=h, scale_x=1.0, scale_y=1.0)
+    return view.update(scene, dg, cam_eval.matrix_world.inverted(), proj, w, h)
+scene.frame_set(2)
+while view_through_camera():
+    time.sleep(0.01)
+np.save(tmp + "/viewport.npy", view.image)
+first_worker = view.worker
+view_through_camera()
+RESULT["viewport_kept"] = view.worker is first_worker
+coll.amr.density *= 2.0
+view_through_camera()
+RESULT["viewport_restarted"] = view.worker is not first_worker
+coll.amr.density /= 2.0
+view.stop()
+
 # The operator renders the same pixels (one render path).
 scene.frame_set(2)
 RESULT["op"] = sorted(bpy.ops.amr.render(output_dir=tmp + "/op"))
@@ -344,7 +367,9 @@ def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender
     ref = np.load(tmp_path / "ref_frame2.npy")
     assert still.shape == ref.shape and ref[..., 3].max() > 0.05
     np.testing.assert_allclose(still, ref, rtol=0, atol=1e-6)
-    # ... and the operator's final image (same code) equals it too.
+    # ... and so do the viewport's render and the operator's final image (same code).
+    np.testing.assert_allclose(np.load(tmp_path / "viewport.npy"), still, rtol=0, atol=1e-6)
+    assert r["viewport_kept"] and r["viewport_restarted"]
     op = sorted(p for p in (tmp_path / "op").glob("*.exr") if "_pass" not in p.name)
     np.testing.assert_allclose(read(op[0]), still, rtol=0, atol=1e-6)
     # Every pass reached the result, with its stats in the status line.
