@@ -29,6 +29,11 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
     p.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
     p.add_argument(
+        "--frame",
+        type=int,
+        help="scene frame to render (a series shows that frame's step; default: current)",
+    )
+    p.add_argument(
         "--check-watertight",
         action="store_true",
         help="count pixels whose ray segments do not chain (exit status 3 if any)",
@@ -57,6 +62,8 @@ def _apply(args: argparse.Namespace, scene: bpy.types.Scene) -> None:
     if args.size:
         scene.render.resolution_x, scene.render.resolution_y = args.size
         scene.render.resolution_percentage = 100
+    if args.frame is not None:
+        scene.frame_set(args.frame)
 
 
 def amr_render(argv: list[str]) -> int:

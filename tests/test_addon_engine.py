@@ -209,6 +209,9 @@ for root, _, names in os.walk(dst):
         os.utime(os.path.join(root, n), (later, later))
 RESULT["rewritten"] = still("rewritten.exr", frame=3)
 np.save(tmp + "/ref_rewritten.npy", reference(3, dst))
+# `blender -c amr_render --frame 3` on the open scene: the engine's pixels again.
+scene.frame_set(1)
+RESULT["cli"] = mod("cli").amr_render(["--out", tmp + "/cli", "--frame", "3"])
 scene.frame_set(3)
 RESULT["edges_rewritten_before_reload"] = [len(o.data.edges) for o in level_objects()]
 RESULT["reload"] = sorted(bpy.ops.amr.reload())
@@ -400,6 +403,9 @@ def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender
     np.testing.assert_allclose(
         read(tmp_path / "rewritten.exr"), np.load(tmp_path / "ref_rewritten.npy"), atol=1e-6
     )
+    assert r["cli"] == 0
+    cli = sorted(p for p in (tmp_path / "cli").glob("*.exr") if "_pass" not in p.name)
+    np.testing.assert_allclose(read(cli[0]), read(tmp_path / "rewritten.exr"), rtol=0, atol=1e-6)
     assert r["reload"] == ["FINISHED"]
     assert r["edges_rewritten"][:2] == [12, 12] and r["edges_rewritten"][2] == 0
 
@@ -413,6 +419,9 @@ def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender
     missing = str(tmp_path / "moved" / "data" / "plt00001")
     assert missing in r["missing_panel"] and "Relocate" in r["missing_panel"]
     assert missing in r["missing_op"] and "Relocate" in r["missing_op"]
+    # F12 on missing data: the error (path and fix) and no file with a blank picture.
+    assert missing in r["missing"] and "Relocate" in r["missing"]
+    assert not (tmp_path / "missing.exr").exists()
 
     # AMRClaw: fort.q0003 finds fort.q0000; frame 1 shows q0000's boxes, frame 2+ q0003's.
     assert r["claw_steps"] == ["fort.q0000", "fort.q0003"]
