@@ -18,7 +18,9 @@ def show_frame(coll: bpy.types.Collection, frame: float, force: bool = False) ->
     max_level = None if s.max_level < 0 else s.max_level
     try:
         path = series_steps.resolve_step(coll, index)
-        hierarchy = dataset.hierarchy(path, s.field or None, max_level)
+        # The boxes from the headers where the format allows (scrubbing stays quick);
+        # the engine loads the data when it renders the frame.
+        hierarchy = dataset.cache().outline(path, max_level)
     except Exception as exc:  # shown in the series panel and the console
         b.error = f"{exc}"
         print(f"AMR series {coll.name}: {exc}")

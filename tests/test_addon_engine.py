@@ -63,11 +63,13 @@ cam.location.x += 0.25
 cam.keyframe_insert("location", frame=3)
 
 edges, cams = {}, {}
+loads = mod("dataset").cache().loads
 for f in (0, 1, 2, 3, 4, 7):
     scene.frame_set(f)
     edges[f] = [len(o.data.edges) for o in level_objects()]
     cams[f] = list(cam.matrix_world.translation)
 RESULT["edges"], RESULT["cams"] = edges, cams
+RESULT["scrub_loads"] = mod("dataset").cache().loads - loads  # boxes from headers only
 RESULT["objects_stay"] = [o.name for o in level_objects()][: len(objects_before)] == objects_before
 RESULT["material_stays"] = level_objects()[0].data.materials[0].name == material_before
 RESULT["levels_after"] = len(coll.amr.levels)
@@ -345,6 +347,7 @@ def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender
         got = r["edges"][str(frame)]
         assert got[: len(counts)] == [12 * n for n in counts][: len(got)], (frame, got)
     assert r["objects_stay"] and r["material_stays"] and r["levels_after"] == 3
+    assert r["scrub_loads"] == 0
     assert r["handlers"].count("frame_change_post") == 1
     by_time = {int(k): v for k, v in r["by_time"].items()}
     assert [by_time[f][0] for f in range(1, 6)] == [0, 0, 1, 1, 2]

@@ -130,3 +130,24 @@ def test_hundred_step_series_discovers_and_reads_times_fast(tmp_path):
     elapsed = time.perf_counter() - start
     assert len(steps) == 100 and times == pytest.approx([0.01 * n for n in range(100)])
     assert elapsed < 0.25, elapsed
+
+
+def test_outline_from_headers_matches_the_loaded_hierarchy(plotfiles, tmp_path):
+    npz = amrstitch.save_npz(small_hierarchy(1, 0.3), tmp_path / "one.npz")
+    for path in (plotfiles / "plt00005", npz):
+        h = amrstitch.load(path)
+        for max_level in (None, 0):
+            outline = series.read_outline(path, max_level)
+            count = h.num_levels if max_level is None else 1
+            assert outline.num_levels == count and outline.time == h.time
+            assert np.allclose(outline.origin, h.origin, rtol=0, atol=1e-12)
+            for level in range(count):
+                np.testing.assert_array_equal(outline.boxes(level), h.boxes(level))
+                assert np.allclose(outline.dx(level), h.dx(level), rtol=1e-15, atol=0)
+    assert series.read_outline(CLAW / "fort.q0000") is None  # AMRClaw: boxes need the data
+    cache = series.StepCache()
+    assert isinstance(cache.outline(plotfiles / "plt00005"), series.Outline)
+    assert cache.loads == 0  # headers only
+    h = cache.hierarchy(plotfiles / "plt00005")
+    assert cache.outline(plotfiles / "plt00005") is h  # a loaded step answers itself
+    assert cache.outline(CLAW / "fort.q0000").num_boxes(2) == 6 and cache.loads == 2

@@ -30,10 +30,12 @@ from ._core import Hierarchy, HierarchyError, Mesh
 from .io import detect_format, load
 
 __all__ = [
+    "Outline",
     "Step",
     "StepCache",
     "default_cache_bytes",
     "discover",
+    "read_outline",
     "signature",
     "step_files",
     "step_for_frame",
@@ -178,6 +180,62 @@ def signature(path: str | os.PathLike) -> tuple:
     return tuple(sig)
 
 
+@dataclass(frozen=True)
+class Outline:
+    """A step's boxes and geometry without its data (what drawing the grids needs); the
+    same accessors as a Hierarchy's."""
+
+    origin: tuple[float, float, float]
+    dx0: tuple[float, float, float]
+    ratios: tuple[int, ...]
+    level_boxes: tuple[np.ndarray, ...]  # per level: (n, 2, 3) inclusive lo/hi
+    time: float
+
+    @property
+    def num_levels(self) -> int:
+        return len(self.level_boxes)
+
+    def boxes(self, level: int) -> np.ndarray:
+        return self.level_boxes[level]
+
+    def num_boxes(self, level: int) -> int:
+        return len(self.level_boxes[level])
+
+    def dx(self, level: int) -> tuple[float, float, float]:
+        scale = float(np.prod(self.ratios[:level], dtype=np.float64))
+        return tuple(d / scale for d in self.dx0)
+
+
+def read_outline(path: str | os.PathLike, max_level: int | None = None) -> Outline | None:
+    """The step's boxes from its headers (plotfile Header and Cell_H, the npz's box
+    arrays), or None for formats whose boxes need the data file read (AMRClaw)."""
+    p = canonical_path(path)
+    kind = detect_format(p)
+    last = None if max_level is None else int(max_level)
+    if kind == "plotfile":
+        from .io.plotfile import read_header
+
+        h = read_header(p, last)
+        dx0 = tuple(float(v) for v in h.dx[0])
+        origin = tuple(h.prob_lo[a] - h.domains[0][0][a] * dx0[a] for a in range(3))
+        boxes = tuple(np.asarray(lev.boxes, dtype=np.int64) for lev in h.levels)
+        return Outline(origin, dx0, tuple(h.ratios[: len(boxes) - 1]), boxes, float(h.time))
+    if kind == "npz":
+        try:
+            with np.load(p, allow_pickle=False) as z:  # reads only the members named
+                levels, boxes = np.asarray(z["levels"]), np.asarray(z["boxes"])
+                origin, dx0 = np.asarray(z["origin"], float), np.asarray(z["dx0"], float)
+                ratios, time = np.asarray(z["ratios"]).reshape(-1), float(z["time"])
+        except (KeyError, ValueError, OSError, zipfile.BadZipFile) as exc:
+            raise HierarchyError(f"{p}: cannot read the boxes ({exc})") from None
+        count = int(levels.max()) + 1 if levels.size else 1
+        count = count if last is None else min(count, last + 1)
+        per_level = tuple(boxes[levels == lev].reshape(-1, 2, 3) for lev in range(count))
+        ratio_list = tuple(int(r) for r in ratios[: count - 1])
+        return Outline(tuple(origin), tuple(dx0), ratio_list, per_level, time)
+    return None
+
+
 def default_cache_bytes() -> int:
     """A quarter of the machine's physical memory (1 GiB where it cannot be read)."""
     try:
@@ -210,6 +268,7 @@ class StepCache:
     def __init__(self, max_bytes: int | None = None) -> None:
         self._max_bytes = default_cache_bytes() if max_bytes is None else int(max_bytes)
         self._entries: OrderedDict[tuple, _Entry] = OrderedDict()
+        self._outlines: OrderedDict[tuple, tuple] = OrderedDict()  # headers only: tiny
         self._lock = threading.RLock()
         self.loads = 0  # how many times a step was read from disk (for tests and stats)
 
@@ -245,6 +304,28 @@ class StepCache:
                 self._evict()
             return entry.mesh
 
+    def outline(self, path: str | os.PathLike, max_level: int | None = None) -> object:
+        """The step's boxes: a cached Hierarchy of it if there is one, else its headers
+        (kept, checked against the files like the steps), else it is loaded."""
+        p = str(canonical_path(path))
+        level = None if max_level is None else int(max_level)
+        with self._lock:
+            for (kp, _field, kl), entry in self._entries.items():
+                if kp == p and kl == level and entry.signature == signature(p):
+                    return entry.hierarchy
+            sig = signature(p)
+            known = self._outlines.get((p, level))
+            if known is not None and known[0] == sig:
+                return known[1]
+        outline = read_outline(p, level)
+        if outline is None:
+            return self.hierarchy(p, None, level)
+        with self._lock:
+            self._outlines[(p, level)] = (sig, outline)
+            while len(self._outlines) > 1024:
+                self._outlines.popitem(last=False)
+        return outline
+
     def keys(self) -> dict[tuple, bool]:
         """{(path, field, max_level): mesh built} for every cached step, oldest first."""
         with self._lock:
@@ -257,8 +338,11 @@ class StepCache:
             if path is None:
                 count = len(self._entries)
                 self._entries.clear()
+                self._outlines.clear()
                 return count
             target = str(canonical_path(path))
+            for k in [k for k in self._outlines if k[0] == target]:
+                del self._outlines[k]
             drop = [k for k in self._entries if k[0] == target]
             for k in drop:
                 del self._entries[k]
