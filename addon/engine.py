@@ -13,7 +13,7 @@ from collections.abc import Callable
 import bpy
 import numpy as np
 
-from . import render_job
+from . import dataset, render_job
 from .worker import RenderWorker
 
 ENGINE_ID = "AMR_STITCH"
@@ -103,6 +103,8 @@ class AMRRenderEngine(bpy.types.RenderEngine):
         result = self.begin_result(0, 0, window[2], window[3], layer=layer)
         try:
             self._render_passes(snap, result)
+        except Exception as exc:  # never a silently partial picture: an error
+            self._fail(f"{exc}")
         finally:
             self.end_result(result)
 
@@ -110,15 +112,27 @@ class AMRRenderEngine(bpy.types.RenderEngine):
         combined = result.layers[0].passes["Combined"]
         worker = RenderWorker(snap).start()
         self.update_stats("", f"{snap.name}: loading and building the mesh")
+        unchained: list[int | None] = []
 
         def show(index: int, rendered: object) -> None:
             combined.rect.foreach_set(np.ascontiguousarray(rendered.image[::-1]).ravel())
             self.update_result(result)
             self.update_stats("", pass_stats(snap, index, rendered, worker.num_passes))
+            mib = dataset.cache().used_bytes / (1 << 20)
+            self.update_memory_stats(memory_used=mib, memory_peak=mib)
+            unchained.append(rendered.stats.get("unchained_pixels"))
 
-        run_passes(worker, self.test_break, show, self.update_progress)
+        try:
+            run_passes(worker, self.test_break, show, self.update_progress)
+        finally:
+            if not worker.finished:  # after an error here: stop the core
+                worker.cancel()
+                worker.wait()
         if worker.error is not None:
             self._fail(worker.error)
+        report = render_job.watertight_report(unchained)
+        if report is not None:  # Check Watertight is on: say what it found
+            self.report({report[0]}, report[1])
 
     # --- Rendered shading in the 3D View (see viewport.py)
     def view_update(self, _context: bpy.types.Context, _depsgraph: bpy.types.Depsgraph) -> None:

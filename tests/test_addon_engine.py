@@ -116,6 +116,15 @@ def still(name, frame=2):
     return sorted(bpy.ops.render.render(write_still=True))
 
 RESULT["still"] = still("still.exr")
+coll.amr.check_watertight = True  # the engine reports the chain check
+still("checked.exr")
+coll.amr.check_watertight = False
+coll.amr.field = "no_such_field"  # fails on the worker thread: an error, no file
+try:
+    RESULT["bad_field"] = still("bad_field.exr")
+except RuntimeError as exc:
+    RESULT["bad_field"] = str(exc)
+coll.amr.field = "density"
 
 # The engine's pass loop, driven as the engine drives it: every pass is shown with its
 # stats for the status line; once test_break is true (Esc) nothing more is shown.
@@ -373,6 +382,9 @@ def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender
     ref = np.load(tmp_path / "ref_frame2.npy")
     assert still.shape == ref.shape and ref[..., 3].max() > 0.05
     np.testing.assert_allclose(still, ref, rtol=0, atol=1e-6)
+    assert "watertight, unchained pixels per pass: 0, 0" in r["_stdout"]
+    assert "no_such_field" in r["bad_field"] and not (tmp_path / "bad_field.exr").exists()
+    np.testing.assert_array_equal(read(tmp_path / "checked.exr"), still)
     # ... and so do the viewport's render and the operator's final image (same code).
     np.testing.assert_allclose(np.load(tmp_path / "viewport.npy"), still, rtol=0, atol=1e-6)
     assert r["viewport_kept"] and r["viewport_restarted"]
