@@ -12,8 +12,9 @@ from mathutils import Matrix
 
 def render_size(scene: bpy.types.Scene) -> tuple[int, int]:
     r = scene.render
-    scale = r.resolution_percentage / 100.0
-    return max(1, round(r.resolution_x * scale)), max(1, round(r.resolution_y * scale))
+    # As Blender sizes its render result: integer division (48 px at 33 % is 15 px).
+    pct = r.resolution_percentage
+    return max(1, r.resolution_x * pct // 100), max(1, r.resolution_y * pct // 100)
 
 
 def camera_matrices(

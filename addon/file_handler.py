@@ -9,7 +9,15 @@ Series on when it has numbered siblings.
 """
 
 import bpy
-from bpy_extras.io_utils import poll_file_object_drop
+
+try:  # Blender 4.2+ has the default drop test; the same test otherwise
+    from bpy_extras.io_utils import poll_file_object_drop
+except ImportError:
+
+    def poll_file_object_drop(context: bpy.types.Context) -> bool:
+        area = context.area
+        return area is not None and area.type in {"VIEW_3D", "OUTLINER"}
+
 
 _MAX_EXTENSIONS = 511  # Blender's buffer for the extension list, less its terminator
 

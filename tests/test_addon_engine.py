@@ -202,6 +202,12 @@ RESULT["border"] = still("border.exr")
 RESULT["window"] = list(mod("engine").border_window(scene.render, *ARGS["size"]))
 scene.render.use_border = False
 
+# A resolution percentage: Blender's size (48 x 36 at 33 % is 15 x 11), in both paths.
+scene.render.resolution_percentage = 33
+RESULT["percent"] = still("percent.exr")
+bpy.ops.amr.render(output_dir=tmp + "/op_percent")
+scene.render.resolution_percentage = 100
+
 # Film not transparent: the world colour behind the volume, alpha 1.
 if scene.world is None:
     scene.world = bpy.data.worlds.new("World")
@@ -401,6 +407,10 @@ def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender
     assert border.shape == (h, w, 4)
     rows = slice(SIZE[1] - y0 - h, SIZE[1] - y0)
     np.testing.assert_allclose(border, still[rows, x0 : x0 + w], rtol=0, atol=2e-5)
+
+    assert r["percent"] == ["FINISHED"] and read(tmp_path / "percent.exr").shape == (11, 15, 4)
+    op_percent = [p for p in (tmp_path / "op_percent").glob("*.exr") if "_pass" not in p.name]
+    np.testing.assert_allclose(read(op_percent[0]), read(tmp_path / "percent.exr"), atol=1e-6)
 
     # Film not transparent: over the world colour.
     opaque = read(tmp_path / "opaque.exr")
