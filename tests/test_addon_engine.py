@@ -295,6 +295,11 @@ try:
 except RuntimeError as exc:
     RESULT["poll_message"] = str(exc)
 
+ops_render = mod("ops_render")
+RESULT["blocked"] = [ops_render.render_blocked(bpy.context.scene, True),
+                     ops_render.render_blocked(None, False)]  # fmt: skip
+RESULT["modal_cancel"] = callable(getattr(ops_render.AMR_OT_render, "cancel", None))
+
 # --- 100 steps import from headers only
 t0 = time.perf_counter()
 bpy.ops.import_scene.amr_hierarchy(filepath=ARGS["hundred"], sequence=True)
@@ -454,6 +459,8 @@ def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender
     assert r["claw_edges"]["3"] == r["claw_edges"]["2"]
 
     assert "No AMR dataset" in r["poll_message"]
+    assert r["blocked"] == ["An AMR render is running (Esc cancels it)", "No scene"]
+    assert r["modal_cancel"]  # Blender calls it when it drops the modal render
     assert r["hundred_steps"] == 100 and r["hundred_seconds"] < 1.0, r["hundred_seconds"]
     assert r["cache_mib"] >= 64 and r["cache_limit"] == 77 << 20
     extensions = r["fh"].split(";")
