@@ -3,31 +3,71 @@
 Each pass is computed in C++ with the GIL released, so a UI thread can read
 ``RenderControl.progress`` and call ``RenderControl.cancel()`` while it runs. A cancelled
 pass is not yielded: the iterator simply ends and ``control.cancelled`` is True.
+
+Ray ranges (depth compositing and bricks)
+-----------------------------------------
+Every camera ray is ``origin + t * direction`` with a unit direction, so ``t`` is the
+world distance from the ray's origin (the eye of a perspective camera, the image plane of
+an orthographic one); ``Camera.ray(px, py)`` returns both. Three optional arguments limit
+each ray to a range of ``t`` and can be combined (the ranges intersect):
+
+- ``depth``: an (H, W) array of ``t`` where each pixel's ray ends (opaque scene geometry
+  in front of or inside the volume); ``inf`` means no limit, NaN is rejected. Render the
+  volume with it and composite the result *over* the scene (premultiplied).
+- ``clip``: an axis-aligned world box ``((x0, y0, z0), (x1, y1, z1))``: each ray keeps
+  only its part inside the box (a spatial brick), or an (H, W, 2) array of per-pixel
+  ``[t_near, t_far]``.
+
+The cut is exact under compositing: each Riemann sample is a constant-colour slab over
+its own piece of the cell crossing, placed by the whole crossing whatever the limits are,
+and only the slab a limit passes through is shortened. Two renders with complementary
+ranges (``[a, t]`` and ``[t, b]``, or bricks that share a face) therefore composite with
+the over operator to the unlimited image up to rounding, and a depth inside a cell cuts
+that cell instead of dropping it. Without any limit the image is bit for bit the one
+rendered without these arguments.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from typing import Any, Literal
 
 import numpy as np
 
-from ._core import Camera, Mesh, RenderControl, Renderer, TransferFunction
+from ._core import (
+    Camera,
+    Mapping,
+    Mesh,
+    PassOrder,
+    RenderControl,
+    Renderer,
+    RenderSettings,
+    TransferFunction,
+)
 
-__all__ = ["RenderPass", "render", "render_image", "REFERENCE_SAMPLES"]
+__all__ = ["RenderPass", "render", "render_image", "render_settings", "REFERENCE_SAMPLES"]
 
 # samples_per_cell of quality="reference": midpoint sums converge as 1/n^2, so 64 samples
 # per cell crossing put the quadrature error far below the interpolation differences.
 REFERENCE_SAMPLES = 64
+
+OrderName = Literal["top-down", "bottom-up"]
+MappingName = Literal["linear", "exact"]
+ClipBox = tuple[Sequence[float], Sequence[float]]
+
+_ORDERS = {"top-down": PassOrder.TOP_DOWN, "bottom-up": PassOrder.BOTTOM_UP}
+_MAPPINGS = {"linear": Mapping.LINEAR, "exact": Mapping.EXACT}
 
 
 @dataclass(frozen=True)
 class RenderPass:
     """One progressive pass: a complete picture of the levels it contains."""
 
-    image: np.ndarray  # (H, W, 4) float32, scene-linear, premultiplied alpha, row 0 on top
+    # (H, W, 4) float32 (float64 on request), scene-linear, premultiplied alpha, row 0 on top
+    image: np.ndarray
     levels: tuple[int, ...]
-    stats: dict = field(default_factory=dict)
+    stats: dict[str, Any] = field(default_factory=dict)
 
 
 def _weights(values: Sequence[float] | None, name: str) -> list[float]:
@@ -39,22 +79,109 @@ def _weights(values: Sequence[float] | None, name: str) -> list[float]:
     return out
 
 
+def _choice(table: dict, value: str, name: str):
+    try:
+        return table[value]
+    except (KeyError, TypeError):
+        names = " or ".join(repr(k) for k in table)
+        raise ValueError(f"{name} must be {names}, not {value!r}") from None
+
+
+def _pixel_array(a: Any, shape: tuple[int, int], name: str) -> np.ndarray:
+    arr = np.asarray(a, dtype=np.float64)
+    if arr.shape != shape:
+        raise ValueError(f"{name} must have shape {shape} (height, width), not {arr.shape}")
+    if np.isnan(arr).any():
+        raise ValueError(f"{name} contains NaN")
+    return arr
+
+
+def _ray_range(
+    camera: Camera, depth: Any, clip: ClipBox | np.ndarray | None, settings: RenderSettings
+) -> None:
+    shape = (camera.height, camera.width)
+    t_near = t_far = None
+    if depth is not None:
+        t_far = _pixel_array(depth, shape, "depth")
+    if clip is None:
+        pass
+    elif isinstance(clip, np.ndarray) and clip.ndim == 3:
+        if clip.shape != (*shape, 2):
+            raise ValueError(f"clip array must have shape {(*shape, 2)}, not {clip.shape}")
+        t_near = _pixel_array(clip[..., 0], shape, "clip t_near")
+        far = _pixel_array(clip[..., 1], shape, "clip t_far")
+        t_far = far if t_far is None else np.minimum(t_far, far)
+    else:
+        try:
+            box = np.asarray(clip, dtype=np.float64)
+        except (TypeError, ValueError):
+            box = np.zeros(0)
+        if box.shape != (2, 3) or not np.isfinite(box).all() or (box[0] > box[1]).any():
+            raise ValueError("clip box must be ((x0, y0, z0), (x1, y1, z1)), finite, lo <= hi")
+        settings.clip_box = (tuple(box[0]), tuple(box[1]))
+    if t_near is not None or t_far is not None:
+        settings.set_ray_range(t_near, t_far)
+
+
+def render_settings(
+    camera: Camera,
+    level_opacity: Sequence[float] | None = None,
+    level_saturation: Sequence[float] | None = None,
+    order: OrderName = "top-down",
+    samples_per_cell: int = 2,
+    mapping: MappingName = "linear",
+    quality: Literal["reference"] | None = None,
+    threads: int = 0,
+    background: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
+    tile_size: int = 32,
+    check_watertight: bool = False,
+    depth: np.ndarray | None = None,
+    clip: ClipBox | np.ndarray | None = None,
+    image_dtype: Literal["float32", "float64"] = "float32",
+) -> RenderSettings:
+    """The native RenderSettings for render()'s arguments (validated, enums resolved)."""
+    if quality is not None:
+        if quality != "reference":
+            raise ValueError("quality must be None or 'reference'")
+        samples_per_cell = REFERENCE_SAMPLES
+        mapping = "exact"
+    s = RenderSettings()
+    s.level_opacity = _weights(level_opacity, "level_opacity")
+    s.level_saturation = _weights(level_saturation, "level_saturation")
+    s.order = _choice(_ORDERS, order, "order")
+    s.mapping = _choice(_MAPPINGS, mapping, "mapping")
+    s.samples_per_cell = int(samples_per_cell)
+    s.threads = int(threads)
+    s.tile_size = int(tile_size)
+    bg = [float(v) for v in background]
+    if len(bg) != 4:
+        raise ValueError("background must have 4 values")
+    s.background = bg
+    s.check_watertight = bool(check_watertight)
+    s.double_image = _choice({"float32": False, "float64": True}, image_dtype, "image_dtype")
+    _ray_range(camera, depth, clip, s)
+    return s
+
+
 def render(
     mesh: Mesh,
     camera: Camera,
     tf: TransferFunction,
     level_opacity: Sequence[float] | None = None,
     level_saturation: Sequence[float] | None = None,
-    order: str = "top-down",
+    order: OrderName = "top-down",
     samples_per_cell: int = 2,
-    mapping: str = "linear",
-    quality: str | None = None,
+    mapping: MappingName = "linear",
+    quality: Literal["reference"] | None = None,
     threads: int = 0,
     control: RenderControl | None = None,
     background: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
     tile_size: int = 32,
     progressive: bool = True,
     check_watertight: bool = False,
+    depth: np.ndarray | None = None,
+    clip: ClipBox | np.ndarray | None = None,
+    image_dtype: Literal["float32", "float64"] = "float32",
 ) -> Iterator[RenderPass]:
     """Render the mesh level by level; returns an iterator of RenderPass.
 
@@ -71,27 +198,29 @@ def render(
     counts the pixels that do not (it is None when unchecked). The image is the same bit
     for bit either way; the check costs time (1.1-1.4x on the shared datasets at 512x512
     in bench/common.py's view and transfer function).
+    depth: (H, W) distances along each camera ray where the ray ends (inf: no limit).
+    clip: a world box ((x0, y0, z0), (x1, y1, z1)) or an (H, W, 2) array of per-pixel
+    [t_near, t_far]; see the module docstring for how cut cells composite exactly.
+    image_dtype="float64" keeps the images in double, for compositing several renders
+    (bricks, depth layers) without float32 rounding in between.
     """
-    if quality is not None:
-        if quality != "reference":
-            raise ValueError("quality must be None or 'reference'")
-        samples_per_cell = REFERENCE_SAMPLES
-        mapping = "exact"
-    bg = [float(v) for v in background]
-    renderer = Renderer(
-        mesh,
+    settings = render_settings(
         camera,
-        tf,
-        level_opacity=_weights(level_opacity, "level_opacity"),
-        level_saturation=_weights(level_saturation, "level_saturation"),
+        level_opacity=level_opacity,
+        level_saturation=level_saturation,
         order=order,
-        samples_per_cell=int(samples_per_cell),
+        samples_per_cell=samples_per_cell,
         mapping=mapping,
-        threads=int(threads),
-        tile_size=int(tile_size),
-        background=bg,
-        check_watertight=bool(check_watertight),
+        quality=quality,
+        threads=threads,
+        background=background,
+        tile_size=tile_size,
+        check_watertight=check_watertight,
+        depth=depth,
+        clip=clip,
+        image_dtype=image_dtype,
     )
+    renderer = Renderer(mesh, camera, tf, settings)
     first = 0 if progressive else renderer.num_passes - 1
     return _passes(renderer, mesh, control, first)
 
@@ -110,7 +239,7 @@ def _passes(
         yield RenderPass(image=image, levels=tuple(levels), stats=stats)
 
 
-def render_image(mesh: Mesh, camera: Camera, tf: TransferFunction, **kwargs) -> RenderPass:
+def render_image(mesh: Mesh, camera: Camera, tf: TransferFunction, **kwargs: Any) -> RenderPass:
     """The complete image only (the last pass); raises RuntimeError if cancelled."""
     last = None
     kwargs.setdefault("progressive", False)

@@ -1,7 +1,10 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <cmath>
 #include <memory>
+#include <string>
 
 #include "bindings/bindings.h"
 #include "core/renderer.h"
@@ -11,43 +14,27 @@ namespace py = pybind11;
 namespace amrstitch::bindings {
 namespace {
 
-RenderSettings make_settings(const std::vector<double>& opacity,
-                             const std::vector<double>& saturation, const std::string& order,
-                             int samples, const std::string& mapping, int threads, int tile_size,
-                             const std::vector<double>& background,
-                             const std::vector<int>& debug_pixel, bool check_watertight) {
-    RenderSettings s;
-    s.check_watertight = check_watertight;
-    if (debug_pixel.size() == 2) {
-        s.debug_x = debug_pixel[0];
-        s.debug_y = debug_pixel[1];
+// A per-pixel ray limit (H, W) as a flat vector; None clears it.
+std::vector<double> pixel_array(const py::object& a, const char* name) {
+    if (a.is_none()) return {};
+    auto arr = py::array_t < double, py::array::c_style | py::array::forcecast > ::ensure(a);
+    if (!arr || arr.ndim() != 2) {
+        throw py::value_error(std::string(name) + " must be a 2D (height, width) float array");
     }
-    const size_t n = std::max(opacity.size(), saturation.size());
-    s.levels.resize(n);
-    for (size_t l = 0; l < n; ++l) {
-        if (l < opacity.size()) s.levels[l].opacity = opacity[l];
-        if (l < saturation.size()) s.levels[l].saturation = saturation[l];
+    const double* p = arr.data();
+    std::vector<double> out(p, p + arr.size());
+    for (double t : out) {
+        if (std::isnan(t)) throw py::value_error(std::string(name) + " contains NaN");
     }
-    if (order == "top-down") {
-        s.order = PassOrder::TopDown;
-    } else if (order == "bottom-up") {
-        s.order = PassOrder::BottomUp;
-    } else {
-        throw py::value_error("order must be 'top-down' or 'bottom-up'");
-    }
-    if (mapping == "linear") {
-        s.mapping = Mapping::Linear;
-    } else if (mapping == "exact") {
-        s.mapping = Mapping::Exact;
-    } else {
-        throw py::value_error("mapping must be 'linear' or 'exact'");
-    }
-    if (background.size() != 4) throw py::value_error("background must have 4 values");
-    for (int k = 0; k < 4; ++k) s.background[k] = background[static_cast<size_t>(k)];
-    s.samples_per_cell = samples;
-    s.threads = threads;
-    s.tile_size = tile_size;
-    return s;
+    return out;
+}
+
+// A numpy array that owns the vector's buffer (no copy).
+template <typename T>
+py::array owned_array(std::vector<T>&& v, const std::vector<py::ssize_t>& shape) {
+    auto* buf = new std::vector<T>(std::move(v));
+    py::capsule owner(buf, [](void* p) { delete static_cast<std::vector<T>*>(p); });
+    return py::array_t<T>(shape, buf->data(), owner);
 }
 
 py::dict stats_dict(const PassStats& s) {
@@ -72,6 +59,89 @@ py::dict stats_dict(const PassStats& s) {
 }  // namespace
 
 void bind_render(py::module_& m) {
+    py::enum_<PassOrder>(m, "PassOrder", "Order of the progressive passes.")
+        .value("TOP_DOWN", PassOrder::TopDown)
+        .value("BOTTOM_UP", PassOrder::BottomUp);
+    py::enum_<Mapping>(m, "Mapping", "How cube parameters along a ray are found in a cell.")
+        .value("LINEAR", Mapping::Linear)
+        .value("EXACT", Mapping::Exact);
+
+    py::class_<RenderSettings>(m, "RenderSettings",
+                               "Everything a render is configured with; see amrstitch.render().")
+        .def(py::init<>())
+        .def_property(
+            "level_opacity",
+            [](const RenderSettings& s) {
+                std::vector<double> v;
+                for (const LevelStyle& l : s.levels) v.push_back(l.opacity);
+                return v;
+            },
+            [](RenderSettings& s, const std::vector<double>& v) {
+                if (s.levels.size() < v.size()) s.levels.resize(v.size());
+                for (size_t l = 0; l < v.size(); ++l) s.levels[l].opacity = v[l];
+            })
+        .def_property(
+            "level_saturation",
+            [](const RenderSettings& s) {
+                std::vector<double> v;
+                for (const LevelStyle& l : s.levels) v.push_back(l.saturation);
+                return v;
+            },
+            [](RenderSettings& s, const std::vector<double>& v) {
+                if (s.levels.size() < v.size()) s.levels.resize(v.size());
+                for (size_t l = 0; l < v.size(); ++l) s.levels[l].saturation = v[l];
+            })
+        .def_readwrite("order", &RenderSettings::order)
+        .def_readwrite("samples_per_cell", &RenderSettings::samples_per_cell)
+        .def_readwrite("mapping", &RenderSettings::mapping)
+        .def_readwrite("threads", &RenderSettings::threads)
+        .def_readwrite("tile_size", &RenderSettings::tile_size)
+        .def_readwrite("background", &RenderSettings::background)
+        .def_readwrite("check_watertight", &RenderSettings::check_watertight)
+        .def_readwrite("double_image", &RenderSettings::double_image,
+                       "Images in float64 instead of float32 (for compositing renders).")
+        .def_property(
+            "debug_pixel",
+            [](const RenderSettings& s) -> py::object {
+                if (s.debug_x < 0) return py::none();
+                return py::make_tuple(s.debug_x, s.debug_y);
+            },
+            [](RenderSettings& s, const py::object& p) {
+                if (p.is_none()) {
+                    s.debug_x = s.debug_y = -1;
+                    return;
+                }
+                const auto xy = p.cast<std::array<int, 2>>();
+                s.debug_x = xy[0];
+                s.debug_y = xy[1];
+            })
+        .def_property(
+            "clip_box",
+            [](const RenderSettings& s) -> py::object {
+                if (!s.range.has_box) return py::none();
+                return py::make_tuple(py::cast(s.range.box_lo), py::cast(s.range.box_hi));
+            },
+            [](RenderSettings& s, const py::object& b) {
+                if (b.is_none()) {
+                    s.range.has_box = false;
+                    return;
+                }
+                const auto lohi = b.cast<std::array<Vec3, 2>>();
+                s.range.has_box = true;
+                s.range.box_lo = lohi[0];
+                s.range.box_hi = lohi[1];
+            },
+            "Axis-aligned world box ((x0, y0, z0), (x1, y1, z1)) each ray is limited to, or "
+            "None.")
+        .def(
+            "set_ray_range",
+            [](RenderSettings& s, const py::object& near, const py::object& far) {
+                s.range.near = pixel_array(near, "t_near");
+                s.range.far = pixel_array(far, "t_far");
+            },
+            py::arg("t_near"), py::arg("t_far"),
+            "Per-pixel limits (H, W) on t along each camera ray (None: no limit).");
+
     py::class_<RenderControl, std::shared_ptr<RenderControl>>(m, "RenderControl", R"doc(
 Cancel a running render from another thread and read its progress. cancel() stops the
 current pass between tiles; the render iterator then ends without yielding that pass
@@ -85,22 +155,8 @@ and `cancelled` is True.
             "Fraction (0..1) of the current pass's tiles done.");
 
     py::class_<Renderer>(m, "Renderer", "Low-level renderer; use amrstitch.render().")
-        .def(py::init([](const Mesh& mesh, const Camera& camera, const TransferFunction& tf,
-                         const std::vector<double>& opacity, const std::vector<double>& saturation,
-                         const std::string& order, int samples, const std::string& mapping,
-                         int threads, int tile_size, const std::vector<double>& background,
-                         const std::vector<int>& debug_pixel, bool check_watertight) {
-                 return std::make_unique<Renderer>(
-                     mesh, camera, tf,
-                     make_settings(opacity, saturation, order, samples, mapping, threads, tile_size,
-                                   background, debug_pixel, check_watertight));
-             }),
-             py::arg("mesh"), py::arg("camera"), py::arg("tf"),
-             py::arg("level_opacity") = std::vector<double>{},
-             py::arg("level_saturation") = std::vector<double>{}, py::arg("order") = "top-down",
-             py::arg("samples_per_cell") = 2, py::arg("mapping") = "linear", py::arg("threads") = 0,
-             py::arg("tile_size") = 32, py::arg("background") = std::vector<double>{0, 0, 0, 0},
-             py::arg("debug_pixel") = std::vector<int>{}, py::arg("check_watertight") = false,
+        .def(py::init<const Mesh&, const Camera&, const TransferFunction&, RenderSettings>(),
+             py::arg("mesh"), py::arg("camera"), py::arg("tf"), py::arg("settings"),
              py::keep_alive<1, 2>())
         .def_property_readonly("num_passes", &Renderer::num_passes)
         .def("pass_levels", &Renderer::pass_levels, py::arg("index"))
@@ -116,11 +172,11 @@ and `cancelled` is True.
                     res = r.render_pass(index, control.get());
                 }
                 if (!res.complete) return py::none();
-                auto* buf = new std::vector<float>(std::move(res.image));
-                py::capsule owner(buf, [](void* p) { delete static_cast<std::vector<float>*>(p); });
-                py::array_t<float> image({static_cast<py::ssize_t>(r.height()),
-                                          static_cast<py::ssize_t>(r.width()), py::ssize_t(4)},
-                                         buf->data(), owner);
+                const std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(r.height()),
+                                                     static_cast<py::ssize_t>(r.width()),
+                                                     py::ssize_t(4)};
+                py::array image = res.image64.empty() ? owned_array(std::move(res.image), shape)
+                                                      : owned_array(std::move(res.image64), shape);
                 py::dict stats = stats_dict(res.stats);
                 if (!res.debug_segments.empty()) {
                     py::list segs;

@@ -58,8 +58,11 @@ void integrate_cell(const Ray& r, const CellHit& hit, const Vec3* position, cons
     const int n = sh.samples;
     const double ds = (hit.t1 - hit.t0) / n;
     if (!(ds > 0)) return;
+    const bool cut = crosses_range(r, hit.t0, hit.t1);
     double c[4];
     for (int i = 0; i < n; ++i) {
+        double len = ds;
+        if (cut && !((len = slab_in_range(r, hit.t0, hit.t1, ds, i, n)) > 0)) continue;
         const double f = (i + 0.5) / n;
         Vec3 s{hit.s0[0] + f * (hit.s1[0] - hit.s0[0]), hit.s0[1] + f * (hit.s1[1] - hit.s0[1]),
                hit.s0[2] + f * (hit.s1[2] - hit.s0[2])};
@@ -71,7 +74,7 @@ void integrate_cell(const Ray& r, const CellHit& hit, const Vec3* position, cons
             for (double& q : s) q = clamp01(q);
         }
         sh.shade(trilinear(value, s[0], s[1], s[2]), c);
-        acc.sample(c, ds * sh.inv_unit);
+        acc.sample(c, len * sh.inv_unit);
     }
 }
 

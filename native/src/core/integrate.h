@@ -58,6 +58,18 @@ inline double trilinear(const double* v, double u, double w1, double w2) {
     return e + w2 * (f - e);
 }
 
+// Length of sample i's slab (of n over [ta, tb], each ds long) inside the ray's range
+// [r.cut0, r.cut1]: ds itself where the slab lies wholly inside (so a cut changes only
+// the slab it passes through), <= 0 where it lies outside.
+inline double slab_in_range(const Ray& r, double ta, double tb, double ds, int i, int n) {
+    const double a = ta + i * ds, b = i + 1 == n ? tb : ta + (i + 1) * ds;
+    const double lo = a < r.cut0 ? r.cut0 : a, hi = b > r.cut1 ? r.cut1 : b;
+    return lo == a && hi == b ? ds : hi - lo;
+}
+
+// Does [ta, tb] pass a limit of the ray's range (some slab is cut or dropped)?
+inline bool crosses_range(const Ray& r, double ta, double tb) { return ta < r.cut0 || tb > r.cut1; }
+
 // [ta, tb] inside an axis-aligned cube with lower corner lo and 1/size inv; its
 // parameters are exactly linear in position, so sampled values are exact. The caller
 // has already skipped transparent cells (Shading::skip), once per cell.
@@ -66,19 +78,23 @@ inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, co
     const int n = sh.samples;
     const double ds = (tb - ta) / n;
     if (!(ds > 0)) return;
+    const bool cut = crosses_range(r, ta, tb);
     double c[4];
     for (int i = 0; i < n; ++i) {
+        double len = ds;
+        if (cut && !((len = slab_in_range(r, ta, tb, ds, i, n)) > 0)) continue;
         const double t = ta + (i + 0.5) * ds;
         const double u0 = (r.o[0] + t * r.d[0] - lo[0]) * inv[0];
         const double u1 = (r.o[1] + t * r.d[1] - lo[1]) * inv[1];
         const double u2 = (r.o[2] + t * r.d[2] - lo[2]) * inv[2];
         sh.shade(trilinear(v, u0, u1, u2), c);
-        acc.sample(c, ds * sh.inv_unit);
+        acc.sample(c, len * sh.inv_unit);
     }
 }
 
 // One hit of a general cell (positions and values of its 8 corners); like
-// integrate_box, transparent cells are skipped by the caller.
+// integrate_box, transparent cells are skipped by the caller and slabs are clipped to
+// the ray's range.
 void integrate_cell(const Ray& r, const CellHit& hit, const Vec3* position, const double* value,
                     const Shading& sh, Accum& acc);
 

@@ -23,6 +23,9 @@ namespace amrstitch {
 struct Ray {
     Vec3 o{0, 0, 0}, d{0, 0, 1}, invd{0, 0, 1};
     double tmin = 0.0, tmax = 0.0;
+    // The pixel's ray range (RayRange in render_settings.h): samples of a cell crossing
+    // are placed on the whole crossing and their slabs clipped to [cut0, cut1].
+    double cut0 = -INFINITY, cut1 = INFINITY;
     // Shear frame of the watertight triangle test.
     int kx = 0, ky = 1, kz = 2;
     double sx = 0.0, sy = 0.0, sz = 1.0;

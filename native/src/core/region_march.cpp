@@ -78,7 +78,9 @@ void march_region(const Ray& ray, double a, double b, const RegionMarch& R, cons
     for (;;) {
         const int m = tn[0] <= tn[1] ? (tn[0] <= tn[2] ? 0 : 2) : (tn[1] <= tn[2] ? 1 : 2);
         const double te = std::min(tn[m], b);
-        if (te > t && !(R.clear[cube >> 6] >> (cube & 63) & 1)) {
+        // Cubes outside the ray's range are stepped over, not sampled: their crossings
+        // still place the samples of a cube that straddles a limit.
+        if (te > t && te > ray.cut0 && t < ray.cut1 && !(R.clear[cube >> 6] >> (cube & 63) & 1)) {
             const double* d = R.data + base;
             cube_corners(d, sx, sxy, v);
             const Vec3 lo{R.coord(0, c[0]), R.coord(1, c[1]), R.coord(2, c[2])};
@@ -89,7 +91,7 @@ void march_region(const Ray& ray, double a, double b, const RegionMarch& R, cons
             ++count.all;
             t = te;
         }
-        if (!(tn[m] < b)) break;
+        if (!(tn[m] < b) || !(t < ray.cut1)) break;
         c[m] += step[m];
         if (c[m] < R.clo[m] || c[m] > R.chi[m]) break;
         base += step[m] * R.stride[m];

@@ -40,7 +40,8 @@ struct Crossings {
     uint64_t all = 0, shaded = 0;
 };
 
-// Integrates [a, b] (inside the cubes) cube by cube into acc, counting crossings.
+// Integrates [a, b] (inside the cubes) cube by cube into acc, counting crossings; only
+// the part inside the ray's range [cut0, cut1] contributes (integrate_box).
 void march_region(const Ray& ray, double a, double b, const RegionMarch& R, const Shading& sh,
                   Accum& acc, Crossings& count);
 

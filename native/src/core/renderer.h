@@ -2,11 +2,13 @@
 //
 // A pass projects a set of cells: regular regions and dual blocks (structured, marched
 // cube by cube with a 3D DDA, one segment per run between holes; region_march.h) and
-// the other explicit cells (one segment per cell crossing). The image is cut into
-// tiles; a pass bins its cells into tiles by screen bounding box, worker threads take
-// tiles, and per tile the segments of every pixel are bucketed, sorted along the ray,
-// optionally checked for chaining, and composited (equations 3, 4). Cells transparent
-// under the transfer function are culled unless the chain check asks for every cell.
+// the other explicit cells (one segment per cell crossing). The steps, one file each:
+// pass planning (pass_plan.h: which cells, their screen bounds, transparency), tile
+// binning (tile_bins.h), segment emission per tile (segment_emit.h) into the tile's
+// segment sink (segment_sink.h: bucketed per pixel, sorted along the ray), the chain
+// check (chain_check.h) and compositing (composite.h, equations 3 and 4). Cells
+// transparent under the transfer function are culled unless the chain check asks for
+// every cell.
 //
 // Memory trade against the paper: the paper keeps every pixel's segment queue between
 // passes and erases the segments a finer level affects. We instead re-project the cells
@@ -24,27 +26,12 @@
 #include "core/dual_blocks.h"
 #include "core/integrate.h"
 #include "core/mesh.h"
+#include "core/render_settings.h"
+#include "core/segment_emit.h"
+#include "core/tile_bins.h"
 #include "core/transfer_function.h"
 
 namespace amrstitch {
-
-enum class PassOrder : uint8_t { TopDown = 0, BottomUp = 1 };
-
-struct RenderSettings {
-    std::vector<LevelStyle> levels;  // per level; missing levels use weights 1
-    PassOrder order = PassOrder::TopDown;
-    int samples_per_cell = 2;
-    Mapping mapping = Mapping::Linear;
-    int threads = 0;                               // 0: all hardware threads
-    int tile_size = 32;                            // pixels per tile side
-    std::array<double, 4> background{0, 0, 0, 0};  // premultiplied RGBA behind the volume
-    int debug_x = -1, debug_y = -1;  // copy this pixel's sorted segments into the result
-    // Project every cell, transparent ones too, and check per pixel that the segments
-    // chain (unchained_pixels). Off: cells and regions that are transparent under the
-    // transfer function are culled and segments that carry nothing are dropped; merging
-    // them is the identity (T = 1, E = 0), so the image is bit for bit the same.
-    bool check_watertight = false;
-};
 
 // Shared with a UI thread: cancel() stops a pass between tiles; progress is the
 // fraction of the current pass's tiles done.
@@ -72,8 +59,9 @@ struct PassStats {
 };
 
 struct PassResult {
-    std::vector<float> image;  // height * width * 4, premultiplied RGBA, row 0 at the top
-    std::vector<int> levels;   // levels this pass shows
+    std::vector<float> image;     // height * width * 4, premultiplied RGBA, row 0 at the top
+    std::vector<double> image64;  // the same in double, instead, with double_image
+    std::vector<int> levels;      // levels this pass shows
     PassStats stats;
     bool complete = true;  // false when cancelled
     std::vector<Segment> debug_segments;
@@ -92,14 +80,8 @@ class Renderer {
     PassResult render_pass(int pass, RenderControl* control) const;
 
   private:
-    struct Item;
-    struct TileScratch;
-    void render_tile(const std::vector<Item>& items, const uint32_t* bin, size_t bin_size,
-                     int tile_x, int tile_y, int pass, TileScratch& scratch, float* image,
-                     PassStats& stats, std::vector<Segment>* debug) const;
-    bool inside_dual(int level, const Vec3& p) const;
-    Shading shading_for(int level) const;
-    bool chained(TileScratch& sc, size_t b, size_t e, const Ray& ray, int level) const;
+    // Rays of the tile's pixels with their ray ranges.
+    void tile_rays(size_t t, const TileGrid& grid, TileRays& out) const;
 
     const Mesh& mesh_;
     const DualBlocks& blocks_;

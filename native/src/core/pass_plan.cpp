@@ -1,0 +1,162 @@
+#include "core/pass_plan.h"
+
+#include <algorithm>
+
+#include "core/region_march.h"
+#include "core/thread_pool.h"
+
+namespace amrstitch {
+namespace {
+
+Index3 plus1(const Index3& i) { return {i[0] + 1, i[1] + 1, i[2] + 1}; }
+
+void box_corners(const Vec3& lo, const Vec3& hi, Vec3* out) {
+    for (int c = 0; c < 8; ++c) {
+        out[c] = {(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]};
+    }
+}
+
+void off_screen(PassItem& it) {
+    it.x0 = it.y0 = 0;
+    it.x1 = it.y1 = -1;
+}
+
+// Items of the pass, in a fixed order: regions, blocks, explicit cells.
+std::vector<PassItem> select_items(const Mesh& mesh, const DualBlocks& blocks,
+                                   const PassLevels& pl) {
+    std::vector<PassItem> items;
+    const auto& regions = mesh.regular_regions();
+    const auto& cells = mesh.explicit_cells();
+    for (size_t i = 0; i < regions.size(); ++i) {
+        const RegularRegion& r = regions[i];
+        if (r.level < pl.coarsest || r.level > pl.finest || r.cubes.empty()) continue;
+        PassItem it;
+        it.index = static_cast<uint32_t>(i);
+        it.kind = kRegion;
+        it.level = static_cast<int16_t>(r.level);
+        it.skip_holes = r.level < pl.finest && !r.holes.empty();
+        items.push_back(it);
+    }
+    auto in_pass = [&](int level, int32_t removed_at) {
+        return pl.top_down ? (level <= pl.pass && pl.pass < removed_at)
+                           : (level >= pl.coarsest && removed_at > pl.mesh_finest);
+    };
+    for (size_t i = 0; i < blocks.blocks.size(); ++i) {
+        const DualBlock& b = blocks.blocks[i];
+        if (!in_pass(b.level, b.removed_at)) continue;
+        PassItem it;
+        it.index = static_cast<uint32_t>(i);
+        it.kind = kBlock;
+        it.level = static_cast<int16_t>(b.level);
+        items.push_back(it);
+    }
+    for (size_t i = 0; i < cells.size(); ++i) {
+        const ExplicitCell& c = cells[i];
+        if (blocks.block_of_cell[i] != DualBlocks::kNone) continue;  // marched in its block
+        if (!in_pass(c.level, c.removed_at)) continue;
+        PassItem it;
+        it.index = static_cast<uint32_t>(i);
+        it.kind = kCell;
+        it.level = c.level;
+        items.push_back(it);
+    }
+    return items;
+}
+
+}  // namespace
+
+PassLevels pass_levels_of(PassOrder order, int pass, int mesh_finest) {
+    PassLevels pl;
+    pl.top_down = order == PassOrder::TopDown;
+    pl.pass = pass;
+    pl.mesh_finest = mesh_finest;
+    pl.coarsest = pl.top_down ? 0 : mesh_finest - pass;
+    pl.finest = pl.top_down ? pass : mesh_finest;
+    return pl;
+}
+
+PassPlan plan_pass(const Mesh& mesh, const DualBlocks& blocks, const Camera& camera,
+                   const TransferFunction& tf, const RenderSettings& settings,
+                   const PassLevels& levels) {
+    PassPlan plan;
+    plan.items = select_items(mesh, blocks, levels);
+    std::vector<PassItem>& items = plan.items;
+    const Hierarchy& h = mesh.hierarchy();
+    const auto& regions = mesh.regular_regions();
+    const auto& cells = mesh.explicit_cells();
+    // Hole slots, so the parallel bounds step can write them in place.
+    size_t nholes = 0;
+    for (PassItem& it : items) {
+        if (it.kind != kRegion || !it.skip_holes) continue;
+        it.hole_begin = static_cast<uint32_t>(nholes);
+        nholes += regions[it.index].holes.size();
+        it.hole_end = static_cast<uint32_t>(nholes);
+    }
+    plan.holes.resize(nholes);
+    plan.clear.resize(items.size());
+
+    // Screen bounds, and the transparent cubes of each region (parallel over chunks).
+    const size_t chunk = 4096;
+    const size_t nchunks = (items.size() + chunk - 1) / chunk;
+    parallel_for(nchunks, settings.threads, [&](size_t ci, int) {
+        Vec3 pts[8];
+        const size_t end = std::min(items.size(), (ci + 1) * chunk);
+        for (size_t k = ci * chunk; k < end; ++k) {
+            PassItem& it = items[k];
+            const Shading sh = shading_for(tf, settings, it.level);
+            if (it.kind == kCell) {
+                const CellCorners cc = mesh.corners(cells[it.index]);
+                if (!settings.check_watertight && sh.skip(cc.value.data())) {
+                    it.culled = true;
+                    continue;
+                }
+                for (int c = 0; c < 8; ++c) pts[c] = cc.position[c];
+                if (!camera.pixel_bounds(pts, 8, it.x0, it.y0, it.x1, it.y1)) off_screen(it);
+                continue;
+            }
+            const bool region = it.kind == kRegion;
+            const RegularRegion* r = region ? &regions[it.index] : nullptr;
+            const DualBlock* blk = region ? nullptr : &blocks.blocks[it.index];
+            const IndexBox& cubes = region ? r->cubes : blk->cubes;
+            box_corners(h.cell_centre(it.level, cubes.lo), h.cell_centre(it.level, plus1(cubes.hi)),
+                        pts);
+            if (!camera.pixel_bounds(pts, 8, it.x0, it.y0, it.x1, it.y1)) {
+                off_screen(it);
+                continue;
+            }
+            // Transparency only for what is on screen: the bits cost a pass over cubes.
+            transparent_cubes(region ? region_march(h, *r) : block_march(h, blocks, *blk), sh,
+                              plan.clear[k]);
+            if (!settings.check_watertight && all_set(plan.clear[k], cubes.num_cells())) {
+                it.culled = true;
+                off_screen(it);
+                continue;
+            }
+            for (uint32_t j = it.hole_begin; j < it.hole_end; ++j) {
+                const IndexBox& hb = r->holes[j - it.hole_begin];
+                HoleInfo& hi = plan.holes[j];
+                hi.box = lattice_box(h, it.level, hb.lo, plus1(hb.hi));
+                Vec3 hp[8];
+                box_corners(hi.box.wlo, hi.box.whi, hp);
+                if (!camera.pixel_bounds(hp, 8, hi.x0, hi.y0, hi.x1, hi.y1)) {
+                    hi.x0 = hi.y0 = 0;
+                    hi.x1 = hi.y1 = -1;
+                }
+            }
+        }
+    });
+    return plan;
+}
+
+uint64_t item_cells(const Mesh& mesh, const DualBlocks& blocks, const PassItem& it) {
+    if (it.kind == kBlock) return static_cast<uint64_t>(blocks.blocks[it.index].cubes.num_cells());
+    if (it.kind != kRegion) return 1;
+    const RegularRegion& r = mesh.regular_regions()[it.index];
+    uint64_t n = static_cast<uint64_t>(r.cubes.num_cells());
+    if (it.skip_holes) {
+        for (const IndexBox& hb : r.holes) n -= static_cast<uint64_t>(hb.num_cells());
+    }
+    return n;
+}
+
+}  // namespace amrstitch

@@ -1,0 +1,61 @@
+// Pass planning: which cells a progressive pass projects, where they land on screen, and
+// which of them the transfer function makes transparent.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/dual_blocks.h"
+#include "core/mesh.h"
+#include "core/ray_cell.h"
+#include "core/render_settings.h"
+
+namespace amrstitch {
+
+// kBlock: a dual block (dual_blocks.h), marched like a region without holes. Every
+// DualHex explicit cell belongs to a block, so kCell items are the stitch cells.
+enum ItemKind : uint8_t { kRegion = 0, kCell = 1, kBlock = 2 };
+
+// A hole of a region (cubes a finer level fills) and its screen bounds.
+struct HoleInfo {
+    LatticeBox box;
+    int x0, y0, x1, y1;
+};
+
+// One thing a pass projects: a regular region, a dual block or an explicit cell.
+struct PassItem {
+    uint32_t index = 0;  // into the mesh's regions, the blocks or the mesh's explicit cells
+    uint8_t kind = kRegion;
+    bool skip_holes = false;  // a region whose holes finer cells fill in this pass
+    bool culled = false;      // transparent, not projected (x1 < x0 too)
+    int16_t level = 0;
+    int x0 = 0, y0 = 0, x1 = -1, y1 = -1;   // inclusive pixel bounds; x1 < x0: off screen
+    uint32_t hole_begin = 0, hole_end = 0;  // its holes in PassPlan::holes
+    bool on_screen() const { return x0 <= x1; }
+};
+
+// The levels of one pass and the level whose dual box the pass must tile.
+struct PassLevels {
+    int coarsest = 0, finest = 0;
+    bool top_down = true;
+    int pass = 0;
+    int mesh_finest = 0;  // finest level of the mesh
+};
+PassLevels pass_levels_of(PassOrder order, int pass, int mesh_finest);
+
+struct PassPlan {
+    std::vector<PassItem> items;
+    std::vector<HoleInfo> holes;
+    std::vector<std::vector<uint64_t>> clear;  // per region or block item: transparent cubes
+};
+
+// Selects the pass's items, then (in parallel) their screen bounds and transparency.
+PassPlan plan_pass(const Mesh& mesh, const DualBlocks& blocks, const Camera& camera,
+                   const TransferFunction& tf, const RenderSettings& settings,
+                   const PassLevels& levels);
+
+// Cells an item stands for in this pass (a region's holes belong to finer cells).
+uint64_t item_cells(const Mesh& mesh, const DualBlocks& blocks, const PassItem& it);
+
+}  // namespace amrstitch
