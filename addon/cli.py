@@ -5,6 +5,8 @@ import os
 
 import bpy
 
+from amrstitch import colormaps
+
 from . import framing, ops_render, render_job
 
 
@@ -24,8 +26,44 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--samples-per-cell", type=int, help="Riemann samples per cell")
     p.add_argument("--mapping", choices=("linear", "exact"))
     p.add_argument("--order", choices=("top-down", "bottom-up"))
-    p.add_argument("--range", type=float, nargs=2, metavar=("MIN", "MAX"), help="value range")
-    p.add_argument("--log", action="store_true", help="log scale transfer function")
+    p.add_argument(
+        "--range",
+        type=float,
+        nargs=2,
+        metavar=("MIN", "MAX"),
+        help="value range (default: median to 99.5th percentile of the cells)",
+    )
+    p.add_argument("--log", action="store_true", help="log scale (default: from the data)")
+    p.add_argument("--linear", action="store_true", help="linear scale (default: from the data)")
+    p.add_argument(
+        "--density",
+        type=float,
+        help="optical depth across the domain's longest side at ramp alpha 1",
+    )
+    p.add_argument(
+        "--colormap",
+        choices=[c.lower() for c in colormaps.COLORMAPS],
+        help="colour map preset for the ramp",
+    )
+    p.add_argument(
+        "--contours",
+        type=int,
+        default=0,
+        metavar="N",
+        help="N narrow Gaussian opacity bands across the range instead of a ramp",
+    )
+    p.add_argument(
+        "--background",
+        type=float,
+        nargs=3,
+        metavar=("R", "G", "B"),
+        help="PNG background, scene-linear RGB",
+    )
+    p.add_argument("--transparent", action="store_true", help="PNG with alpha")
+    p.add_argument("--legend", action="store_true", help="write a colour bar beside the render")
+    p.add_argument(
+        "--legend-in-image", action="store_true", help="composite the colour bar into the final PNG"
+    )
     p.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
     p.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
     p.add_argument(
@@ -42,8 +80,20 @@ def _apply(args: argparse.Namespace, scene: bpy.types.Scene) -> None:
         s.field = args.field
     if args.range:
         s.value_min, s.value_max = args.range
-    if args.log:
-        s.value_scale = "LOG"
+    if args.log or args.linear:
+        s.value_scale = "LOG" if args.log else "LINEAR"
+    if args.density is not None:
+        s.density = args.density
+    look = s.look
+    if args.colormap:
+        look.colormap = args.colormap.upper()
+    if args.contours:
+        look.style, look.contour_count = "CONTOURS", args.contours
+    if args.background:
+        look.background = args.background
+    look.transparent = look.transparent or args.transparent
+    look.legend = look.legend or args.legend
+    look.legend_in_image = look.legend_in_image or args.legend_in_image
     for name in ("samples_per_cell", "mapping", "order"):
         value = getattr(args, name)
         if value is not None:
@@ -54,6 +104,9 @@ def _apply(args: argparse.Namespace, scene: bpy.types.Scene) -> None:
             setattr(level, attr, value)
     if args.check_watertight:
         s.check_watertight = True
+
+
+def _apply_size(args: argparse.Namespace, scene: bpy.types.Scene) -> None:
     if args.size:
         scene.render.resolution_x, scene.render.resolution_y = args.size
         scene.render.resolution_percentage = 100
@@ -71,11 +124,16 @@ def amr_render(argv: list[str]) -> int:
 def _render(args: argparse.Namespace) -> int:
     if args.input and args.input.endswith(".blend"):
         bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.input))
+        _apply_size(args, bpy.context.scene)
     elif args.input:
+        _apply_size(args, bpy.context.scene)  # the framing needs the final aspect
         bpy.ops.import_scene.amr_hierarchy(
             filepath=os.path.abspath(args.input), field=args.field, max_level=args.max_level
         )
+        # As `python -m amrstitch render`: the default direction, the domain in frame.
         framing.frame_camera(bpy.context.scene, bpy.context.scene.amr.dataset)
+    else:
+        _apply_size(args, bpy.context.scene)
     scene = bpy.context.scene
     if render_job.active_dataset(scene) is None:
         print("amr_render: no AMR dataset (give a data file or a .blend with one)")

@@ -3,23 +3,31 @@
 import math
 
 import bpy
-from bpy.props import FloatProperty, IntProperty, StringProperty
+import numpy as np
+from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
-from . import boxes, dataset, transfer
+from amrstitch import defaults
+from amrstitch.layout import read_layout
+
+from . import boxes, dataset, framing, panels_table, transfer
 from .properties import KEY_FIELD, KEY_FIELDS, KEY_PATH, KEY_TIME
 
 
 def build_dataset(
-    context: bpy.types.Context, hierarchy: object, path: str, scale: float = 1.0
+    context: bpy.types.Context, layout: object, path: str, field: str, scale: float = 1.0
 ) -> bpy.types.Collection:
-    """Create the dataset's collections, level objects and settings in the scene."""
+    """Create the dataset's collections, level objects and settings in the scene.
+
+    `layout` is an amrstitch Layout (headers and boxes) or a Hierarchy; no field data
+    is read here (the range is taken from the data on the first render).
+    """
     name = dataset.dataset_name(path)
     coll = bpy.data.collections.new(name)
     coll[KEY_PATH] = path
-    coll[KEY_FIELD] = hierarchy.field
-    coll[KEY_FIELDS] = list(hierarchy.fields) or [hierarchy.field]
-    coll[KEY_TIME] = float(hierarchy.time)
+    coll[KEY_FIELD] = field
+    coll[KEY_FIELDS] = list(layout.fields) or [field]
+    coll[KEY_TIME] = float(layout.time)
 
     root = bpy.data.objects.new(f"{name} Root", None)
     root.empty_display_type = "PLAIN_AXES"
@@ -29,28 +37,27 @@ def build_dataset(
 
     settings = coll.amr
     settings.is_dataset = True
-    settings.field = hierarchy.field
+    settings.field = field
     settings.root = root
-    vmin, vmax = (float(v) for v in hierarchy.value_range)
-    if not (math.isfinite(vmin) and math.isfinite(vmax)):
-        vmin, vmax = 0.0, 1.0
-    if vmax <= vmin:  # a constant field: centre it on the ramp
-        pad = 0.5 * abs(vmin) or 0.5
-        vmin, vmax = vmin - pad, vmax + pad
+    lo, hi = _domain_bounds(layout)
+    settings.domain_size = defaults.domain_size(lo, hi)
+    root.empty_display_size = 0.25 * settings.domain_size
+    ranges = getattr(layout, "field_ranges", None)
+    vmin, vmax = ranges.get(field, (0.0, 1.0)) if ranges is not None else layout.value_range
+    if defaults.is_degenerate(vmin, vmax):
+        vmin, vmax = (vmin, vmin + 1.0) if math.isfinite(vmin) else (0.0, 1.0)
     settings.data_min, settings.data_max = vmin, vmax
-    settings.value_min, settings.value_max = vmin, vmax
+    settings.value_min, settings.value_max = vmin, vmax  # placeholders until the render
+    settings.range_auto = settings.scale_auto = True
     settings.ramp = transfer.new_ramp_texture(f"{name} Transfer Function")
-    extent = max(
-        (hi - lo + 1) * d for lo, hi, d in zip(*hierarchy.domain(0), hierarchy.dx(0), strict=True)
-    )
-    settings.density = 4.0 / (extent * scale)  # about e^-4 through the whole domain
+    settings.density = defaults.DEFAULT_DENSITY
 
-    for level in range(hierarchy.num_levels):
+    for level in range(layout.num_levels):
         level_name = f"{name} L{level}"
         level_coll = bpy.data.collections.new(level_name)
         level_coll.hide_render = True
         coll.children.link(level_coll)
-        obj = bpy.data.objects.new(level_name, boxes.level_mesh(level_name, hierarchy, level))
+        obj = bpy.data.objects.new(level_name, boxes.level_mesh(level_name, layout, level))
         obj.data.materials.append(boxes.level_material(level_name, level))
         obj.color = boxes.level_colour(level)
         obj.parent = root
@@ -60,9 +67,30 @@ def build_dataset(
         item.name = level_name
         item.collection = level_coll
 
+    panels_table.store_table(coll, defaults.level_table(layout))
     context.collection.children.link(coll)
     context.scene.amr.dataset = coll
     return coll
+
+
+def _domain_bounds(layout: object) -> tuple:
+    lo, hi = (np.asarray(v, dtype=np.float64) for v in layout.domain(0))
+    dx, origin = np.asarray(layout.dx(0)), np.asarray(layout.origin)
+    return origin + lo * dx, origin + (hi + 1) * dx
+
+
+def select_dataset(context: bpy.types.Context, coll: bpy.types.Collection) -> None:
+    """Select the dataset's root and level objects, the root active (View Selected
+    then frames the data; moving the selection moves the data)."""
+    view_layer = context.view_layer
+    for obj in view_layer.objects:
+        obj.select_set(False)
+    objects = [coll.amr.root] + [lv.collection.objects[0] for lv in coll.amr.levels]
+    for obj in objects:
+        if obj is not None and obj.name in view_layer.objects:
+            obj.select_set(True)
+    if coll.amr.root is not None and coll.amr.root.name in view_layer.objects:
+        view_layer.objects.active = coll.amr.root
 
 
 def use_object_colour_for_wires(context: bpy.types.Context) -> None:
@@ -83,7 +111,16 @@ class IMPORT_SCENE_OT_amr_hierarchy(bpy.types.Operator, ImportHelper):
     bl_options = {"REGISTER", "UNDO", "PRESET"}
 
     filter_glob: StringProperty(default="*", options={"HIDDEN"})
-    field: StringProperty(name="Field", description="Field to load (empty: the file's first field)")
+    field: StringProperty(
+        name="Field",
+        description="Field to render (empty: chosen from the data, density-like names first)",
+    )
+    frame_camera: BoolProperty(
+        name="Frame Camera",
+        description="Aim the scene camera at the data (a new one if there is none) when "
+        "it does not already show the whole domain",
+        default=True,
+    )
     scale: FloatProperty(
         name="Scale",
         description="World units per file unit",
@@ -99,16 +136,25 @@ class IMPORT_SCENE_OT_amr_hierarchy(bpy.types.Operator, ImportHelper):
     def execute(self, context: bpy.types.Context) -> set[str]:
         path = dataset.normalise_path(bpy.path.abspath(self.filepath))  # "//" = .blend dir
         max_level = None if self.max_level < 0 else self.max_level
-        try:
-            hierarchy = dataset.hierarchy(path, self.field or None, max_level)
+        try:  # headers and boxes only: field data is read on the first render
+            layout = read_layout(path, max_level)
+            field = self.field or defaults.choose_field(layout.fields, layout.field_ranges)
+            if field not in layout.fields:
+                raise ValueError(
+                    f"{path}: no field {field!r}; the file holds {', '.join(layout.fields)}"
+                )
         except Exception as exc:  # the core's message is what the user needs to see
             self.report({"ERROR"}, f"{exc}")
             return {"CANCELLED"}
-        coll = build_dataset(context, hierarchy, path, self.scale)
+        coll = build_dataset(context, layout, path, field, self.scale)
         coll.amr.max_level = self.max_level
+        coll.amr.field_auto = not self.field and not layout.field_ranges
+        select_dataset(context, coll)
+        if self.frame_camera and not framing.camera_frames(context.scene, coll):
+            framing.aim_camera(context.scene, coll)
         if not bpy.app.background:
             use_object_colour_for_wires(context)
-        self.report({"INFO"}, f"Imported {coll.name}: {hierarchy.num_levels} levels")
+        self.report({"INFO"}, f"Imported {coll.name}: {layout.num_levels} levels, field {field}")
         return {"FINISHED"}
 
 

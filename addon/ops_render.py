@@ -43,19 +43,20 @@ def render_to_files(
     snap = render_job.snapshot(scene)
     os.makedirs(output_dir, exist_ok=True)
     stem = os.path.join(output_dir, file_stem(snap.name))
+    background = snap.extra.get("png_background")  # None: a PNG with alpha
     written: list[str] = []
     last = None
     for index, rendered in enumerate(render_job.passes(snap, control)):
         if control.cancelled:
             break  # cancelled: write nothing more
-        written += write_pass(rendered.image, f"{stem}_pass{index}")
+        written += write_pass(rendered.image, f"{stem}_pass{index}", background)
         last = rendered
         if on_pass is not None:
             on_pass(index, rendered)
     if last is not None:
         show_pass(snap.name, last.image)
         if not control.cancelled:
-            written += write_pass(last.image, stem)
+            written += write_pass(last.image, stem, background)
     return written
 
 

@@ -1,36 +1,62 @@
 """Small operators on a dataset's settings."""
 
-import math
-
 import bpy
+from bpy.props import EnumProperty
 
-from . import dataset, render_job
+from . import auto_defaults, dataset, render_job
 from .properties import KEY_PATH
 
 
+def poll_dataset(cls: type, context: bpy.types.Context) -> bool:
+    """True with an active dataset; otherwise tell the user why not."""
+    if context.scene is not None and render_job.active_dataset(context.scene) is not None:
+        return True
+    cls.poll_message_set("No AMR dataset in the scene (File > Import > AMR Hierarchy)")
+    return False
+
+
 class AMR_OT_reset_range(bpy.types.Operator):
-    """Set the transfer function's value range to the minimum and maximum of the field"""
+    """Set the transfer function's value range from the field's data"""
 
     bl_idname = "amr.reset_range"
     bl_label = "Range from Data"
     bl_options = {"REGISTER", "UNDO"}
 
+    mode: EnumProperty(
+        name="Mode",
+        description="Which values of the data the range spans",
+        items=(
+            (
+                "DISTRIBUTION",
+                "Distribution",
+                "Median to 99.5th percentile of the cells "
+                "(volume-weighted); log scale when positive over more than 3 decades",
+            ),
+            ("MINMAX", "Min to Max", "The smallest and largest value of the field"),
+        ),  # fmt: skip
+        default="DISTRIBUTION",
+    )
+
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
-        return render_job.active_dataset(context.scene) is not None
+        return poll_dataset(cls, context)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         coll = render_job.active_dataset(context.scene)
         s = coll.amr
-        max_level = None if s.max_level < 0 else s.max_level
         try:  # the field may have changed since the import: ask the (cached) data
-            vmin, vmax = dataset.hierarchy(coll[KEY_PATH], s.field or None, max_level).value_range
+            auto_defaults.apply_value_defaults(coll, force=True)
+            if self.mode == "MINMAX":
+                max_level = None if s.max_level < 0 else s.max_level
+                h = dataset.hierarchy(coll[KEY_PATH], s.field or None, max_level)
+                vmin, vmax = h.value_range
+                if vmin < vmax:
+                    s.value_min, s.value_max = vmin, vmax
+                    if vmin <= 0:
+                        s.value_scale = "LINEAR"
         except Exception as exc:
             self.report({"ERROR"}, f"{exc}")
             return {"CANCELLED"}
-        if math.isfinite(vmin) and math.isfinite(vmax) and vmin < vmax:
-            s.data_min, s.data_max = vmin, vmax
-        s.value_min, s.value_max = s.data_min, s.data_max
         return {"FINISHED"}
 
 

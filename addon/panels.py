@@ -39,6 +39,7 @@ class VIEW3D_PT_amr_dataset(_AMRPanel, bpy.types.Panel):
         col.label(text=bpy.path.basename(coll.get(KEY_PATH, "")), icon="FILE_VOLUME")
         col.label(text=f"Time {coll.get(KEY_TIME, 0.0):g}, {len(coll.amr.levels)} levels")
         layout.prop(coll.amr, "root")
+        layout.operator("amr.frame_camera", icon="CAMERA_DATA")
 
 
 class VIEW3D_PT_amr_transfer(_AMRPanel, bpy.types.Panel):
@@ -50,12 +51,21 @@ class VIEW3D_PT_amr_transfer(_AMRPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(s, "field")
+        col = layout.column(align=True)
+        col.prop(s, "value_min_text")
+        col.prop(s, "value_max_text")
         row = layout.row(align=True)
-        row.prop(s, "value_min")
-        row.prop(s, "value_max")
-        row.operator("amr.reset_range", text="", icon="FILE_REFRESH")
+        if s.range_auto:  # shown until the first render reads the field
+            row.label(text="Range from the data on render", icon="INFO")
+        row.operator("amr.reset_range", text="" if not s.range_auto else "Now", icon="FILE_REFRESH")
         layout.prop(s, "value_scale", expand=True)
         layout.prop(s, "density")
+        layout.prop(s.look, "colormap")
+        layout.prop(s.look, "style", expand=True)
+        if s.look.style == "CONTOURS":
+            row = layout.row(align=True)
+            row.prop(s.look, "contour_count")
+            row.prop(s.look, "contour_width")
         if s.ramp is not None:
             layout.template_color_ramp(s.ramp, "color_ramp", expand=True)
 
@@ -99,6 +109,13 @@ class VIEW3D_PT_amr_render(_AMRPanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         layout.prop(context.scene.amr, "output_dir")
+        look = self.settings(context).look
+        row = layout.row()
+        row.active = not look.transparent
+        row.prop(look, "background")
+        layout.prop(look, "transparent")
+        layout.prop(look, "legend")
+        layout.prop(look, "legend_in_image")
         layout.operator("amr.render", icon="RENDER_STILL")
 
 

@@ -11,6 +11,8 @@ from bpy.props import (
     StringProperty,
 )
 
+from . import look
+
 # No `from __future__ import annotations` here: bpy reads property annotations live.
 
 # Facts about the imported file live as plain custom properties on the collection, so
@@ -56,6 +58,38 @@ class AMRLevelSettings(bpy.types.PropertyGroup):
     collection: PointerProperty(type=bpy.types.Collection, name="Collection")
 
 
+def _field_update(self: "AMRDatasetSettings", _context: bpy.types.Context) -> None:
+    # A new field gets the range and scale of its own data (on the next render).
+    self.range_auto = self.scale_auto = True
+    self.field_auto = False
+
+
+def _range_update(self: "AMRDatasetSettings", _context: bpy.types.Context) -> None:
+    self.range_auto = False  # an explicit range is kept until the field changes
+
+
+def _scale_update(self: "AMRDatasetSettings", _context: bpy.types.Context) -> None:
+    self.scale_auto = False
+
+
+def _number_text(name: str) -> tuple:
+    """get/set of a text view of a float property: 7 significant digits, any exponent
+    (Blender's float fields show at most 6 decimals, which turns 1e-24 into 0)."""
+
+    def get(self: bpy.types.PropertyGroup) -> str:
+        return f"{getattr(self, name):.7g}"
+
+    def set_(self: bpy.types.PropertyGroup, text: str) -> None:
+        try:
+            value = float(text.replace(",", "."))
+        except ValueError:
+            return  # not a number: keep the value
+        if value == value and abs(value) != float("inf"):
+            setattr(self, name, value)
+
+    return get, set_
+
+
 def _field_search(
     self: "AMRDatasetSettings", _context: bpy.types.Context, _edit_text: str
 ) -> list[str]:
@@ -69,18 +103,44 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
     is_dataset: BoolProperty(default=False, options={"HIDDEN"})
     field: StringProperty(
         name="Field",
-        description="Field to render (the file's fields; another one reloads the data)",
+        description="Field to render (the file's fields; another one reloads the data "
+        "and resets the value range and scale to the new field's defaults)",
         search=_field_search,
+        update=_field_update,
     )
+    # Defaults still to be taken from the data (amrstitch.defaults) on the next render.
+    field_auto: BoolProperty(default=False, options={"HIDDEN"})
+    range_auto: BoolProperty(default=False, options={"HIDDEN"})
+    scale_auto: BoolProperty(default=False, options={"HIDDEN"})
+    domain_size: FloatProperty(default=0.0, options={"HIDDEN"})  # longest side, data units
     max_level: IntProperty(
         name="Max Level",
         description="Finest level to load and render (-1: all)",
         default=-1,
         min=-1,
     )
-    value_min: FloatProperty(name="Min", description="Value mapped to the ramp's left end")
+    value_min: FloatProperty(
+        name="Min", description="Value mapped to the ramp's left end", update=_range_update
+    )
     value_max: FloatProperty(
-        name="Max", description="Value mapped to the ramp's right end", default=1.0
+        name="Max",
+        description="Value mapped to the ramp's right end",
+        default=1.0,
+        update=_range_update,
+    )
+    value_min_text: StringProperty(
+        name="Min",
+        description="Value mapped to the ramp's left end (any exponent, e.g. 1.5e-24)",
+        get=_number_text("value_min")[0],
+        set=_number_text("value_min")[1],
+        options={"SKIP_SAVE"},
+    )
+    value_max_text: StringProperty(
+        name="Max",
+        description="Value mapped to the ramp's right end (any exponent, e.g. 3e+24)",
+        get=_number_text("value_max")[0],
+        set=_number_text("value_max")[1],
+        options={"SKIP_SAVE"},
     )
     data_min: FloatProperty(options={"HIDDEN"})
     data_max: FloatProperty(options={"HIDDEN"}, default=1.0)
@@ -91,6 +151,7 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
             ("LOG", "Log", "Map log10 of values onto the ramp (values must be positive)"),
         ),
         default="LINEAR",
+        update=_scale_update,
     )
     ramp: PointerProperty(
         type=bpy.types.Texture,
@@ -99,12 +160,14 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
     )
     density: FloatProperty(
         name="Density",
-        description="Extinction per world unit where the ramp's alpha is 1",
+        description="Optical depth across the domain's longest side where the ramp's alpha "
+        "is 1 (relative to the domain, so any data size looks alike)",
         default=1.0,
         min=0.0,
         soft_max=100.0,
     )
     levels: CollectionProperty(type=AMRLevelSettings)
+    look: PointerProperty(type=look.AMRLookSettings)
     samples_per_cell: IntProperty(
         name="Samples per Cell",
         # 4 with the exact mapping: the knee of the measured trade (bench/TRADEOFF.md).

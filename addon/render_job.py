@@ -7,9 +7,7 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
-from amrstitch.cli import slab_opacity  # shared with the batch CLI
-
-from . import camera, dataset, transfer
+from . import auto_defaults, camera, dataset, look
 
 
 @dataclass
@@ -47,14 +45,11 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
     coll = coll or active_dataset(scene)
     if coll is None:
         raise ValueError("No AMR dataset in the scene (File > Import > AMR Hierarchy)")
+    auto_defaults.ensure_defaults(scene, coll)  # range and scale from the data, once
     s = coll.amr
     data_to_world = s.root.matrix_world.copy() if s.root else None
     view, projection, width, height = camera.camera_matrices(scene, data_to_world)
-    # The ramp's alpha times density is extinction per world unit; the renderer wants
-    # the opacity of a slab one data unit thick.
-    data_unit = float(np.mean(data_to_world.to_scale())) if data_to_world else 1.0
-    rgba = transfer.sample_ramp(s.ramp.color_ramp) if s.ramp else transfer_default()
-    rgba[:, 3] = slab_opacity(rgba[:, 3], s.density * data_unit)
+    rgba = look.transfer_rgba(coll)  # density is relative to the domain: no world scale
     if not s.value_min < s.value_max:
         raise ValueError("The value range needs Min below Max")
     if s.value_scale == "LOG" and (s.value_min <= 0.0 or s.value_max <= 0.0):
@@ -78,6 +73,7 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
         samples_per_cell=s.samples_per_cell,
         mapping=s.mapping.lower(),
         check_watertight=s.check_watertight,
+        extra={"png_background": look.png_background(coll)},
     )
 
 

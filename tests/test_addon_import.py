@@ -26,7 +26,8 @@ for rel in ARGS["datasets"]:
     n_before = len(bpy.data.objects)
     status = bpy.ops.import_scene.amr_hierarchy(filepath=path, scale=ARGS["scale"])
     coll = bpy.context.scene.amr.dataset
-    h = amrstitch.load(path)
+    h = amrstitch.load(path, field=coll["amr_field"])  # the field the import chose
+    auto = coll.amr.range_auto  # no field data read yet: the range waits for the render
     levels = []
     for child, settings in zip(coll.children, coll.amr.levels):
         objs = list(child.objects)
@@ -51,9 +52,11 @@ for rel in ARGS["datasets"]:
         "domain": [dom_lo.tolist(), dom_hi.tolist()],
         "path": coll["amr_path"], "field": coll["amr_field"], "time": coll["amr_time"],
         "h_field": h.field, "h_time": h.time, "value_range": list(h.value_range),
-        "settings_range": [coll.amr.value_min, coll.amr.value_max],
+        "auto": auto,
         "new_objects": len(bpy.data.objects) - n_before,
     }
+    bpy.ops.amr.reset_range(mode="MINMAX")
+    out[rel]["settings_range"] = [coll.amr.value_min, coll.amr.value_max]
 RESULT["out"] = out
 """
 
@@ -92,7 +95,9 @@ def test_import_shared_datasets(blender):
         expected_path = DATA / (Path(rel).parent if rel.endswith("Header") else Path(rel))
         assert d["path"] == str(expected_path.resolve())
         assert (d["field"], d["time"]) == (d["h_field"], d["h_time"])
-        assert d["settings_range"] == pytest.approx(d["value_range"])
+        assert d["field"] == "density"  # density-like names first
+        assert d["auto"]
+        assert d["settings_range"] == pytest.approx(d["value_range"], rel=1e-6)
     after = {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in files}
     assert after == before  # importing never modifies the data
 

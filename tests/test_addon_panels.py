@@ -19,6 +19,7 @@ class Layout:
     def row(self, **kw): return Layout()
     def column(self, **kw): return Layout()
     def box(self): return Layout()
+    def grid_flow(self, **kw): return Layout()
     def separator(self, **kw): pass
     def label(self, text="", **kw):
         self._icon(kw); calls.append(("label", text))
@@ -59,12 +60,16 @@ def test_panels_draw_with_valid_properties_operators_and_icons():
     r = run_in_blender(SCRIPT, args={"path": str(FRAME0)})
     assert r["problems"] == []
     assert r["before"] == ["VIEW3D_PT_amr_dataset"]  # only the import button then
-    assert len(r["after"]) == 5
+    assert len(r["after"]) == 6
     drawn = {tuple(c) for c in r["calls"]}
-    for prop in ("dataset", "field", "value_min", "value_max", "value_scale", "density",
+    for prop in ("dataset", "field", "value_min_text", "value_max_text", "value_scale", "density",
+                 "colormap", "style", "background", "transparent", "legend",
                  "opacity", "saturation", "show_boxes", "samples_per_cell", "mapping",
                  "order", "output_dir"):  # fmt: skip
         assert ("prop", prop) in drawn, prop
     assert ("ramp", "color_ramp") in drawn
     assert ("operator", "amr.render") in drawn and ("operator", "amr.reset_range") in drawn
+    assert ("operator", "amr.frame_camera") in drawn
+    # The level table: a header and one row per level (frame 0: 3 levels, 1/3/6 boxes).
+    assert ("label", "Boxes") in drawn and ("label", "L2") in drawn and ("label", "6") in drawn
     assert "menu_import" in r["import_menu"] and "menu_render" in r["render_menu"]

@@ -58,7 +58,9 @@ if cam.type == "ORTHO":
     cam.ortho_scale = 6.0
 s = coll.amr
 mod("transfer").set_ramp(s.ramp.color_ramp, ((0.0, (1, 1, 1, 1)), (1.0, (1, 1, 1, 1))))
-s.density = 6.0  # ~e^-10 through the box: opaque but for grazing rays at the edge
+# Density is relative to the domain's mean chord (1 data unit here): 20 per data unit,
+# ~e^-25 through the box: opaque but for grazing rays at the edge.
+s.density = 20.0
 coll.amr.root.location = (0.3, 0.2, -0.1)  # the root's transform must be honoured
 coll.amr.root.rotation_euler = (0.2, -0.1, 0.4)
 coll.amr.root.scale = (1.5, 1.5, 1.5)
@@ -174,6 +176,7 @@ status = bpy.ops.amr.render(output_dir=ARGS["tmp"] + "/out")
 RESULT["status"] = sorted(status)
 RESULT["levels"] = len(coll.amr.levels)
 RESULT["name"] = coll.name.replace(".", "_")
+RESULT["background"] = list(coll.amr.look.background)
 img = bpy.data.images[coll.name]
 RESULT["image"] = [list(img.size), img.is_float]
 control = amrstitch.RenderControl()
@@ -199,20 +202,16 @@ def test_background_render_writes_every_pass_and_cancel_leaves_no_partial(tmp_pa
         assert image.shape == (48, 64, 4)
         assert np.isfinite(image).all()
         assert image[..., 3].max() > 0.05 and image[..., 3].min() < image[..., 3].max()
-        # The PNG preview is the EXR in sRGB with straight alpha.
-        straight = oiio.ImageSpec()
-        straight.attribute("oiio:UnassociatedAlpha", 1)
-        inp = oiio.ImageInput.open(str(exr.with_suffix(".png")), straight)
+        # The PNG preview is the EXR over the (dark, opaque) default background, in sRGB.
+        inp = oiio.ImageInput.open(str(exr.with_suffix(".png")))
         assert (inp.spec().width, inp.spec().height, inp.spec().nchannels) == (64, 48, 4)
         png = inp.read_image("uint8").astype(int)
         inp.close()
-        assert np.abs(png[..., 3] - np.round(255 * image[..., 3])).max() <= 1
-        alpha = image[..., 3:]
-        linear = np.divide(image[..., :3], alpha, out=np.zeros_like(image[..., :3]),
-                           where=alpha > 0.05)  # fmt: skip
+        assert (png[..., 3] == 255).all()
+        bg = np.array(r["background"], dtype=np.float32)
+        linear = np.clip(image[..., :3] + (1.0 - image[..., 3:]) * bg, 0.0, 1.0)
         srgb = np.where(linear <= 0.0031308, 12.92 * linear, 1.055 * linear ** (1 / 2.4) - 0.055)
-        solid = alpha[..., 0] > 0.05
-        assert np.abs(png[..., :3][solid] - np.round(255 * np.clip(srgb, 0, 1))[solid]).max() <= 1
+        assert np.abs(png[..., :3] - np.round(255 * srgb)).max() <= 1
     np.testing.assert_array_equal(read_exr(str(passes[-1])), read_exr(str(out / f"{name}.exr")))
     # Cancelled after the first pass: that pass complete, nothing else, no partial file.
     assert r["cancelled"]

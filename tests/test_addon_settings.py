@@ -37,11 +37,12 @@ RESULT["reloaded"] = {
     "ramp": [[e.position, list(e.color)] for e in s.ramp.color_ramp.elements],
     "path": coll["amr_path"], "max_level": s.max_level,
 }
-bpy.ops.amr.reset_range()
+bpy.ops.amr.reset_range(mode="MINMAX")
 RESULT["reset"] = [s.value_min, s.value_max]
-s.field = "density"  # another field of the file: the range follows it
-bpy.ops.amr.reset_range()
 import amrstitch
+RESULT["energy_data"] = list(amrstitch.load(ARGS["path"], field="energy", max_level=1).value_range)
+s.field = "density"  # another field of the file: the range follows it
+bpy.ops.amr.reset_range(mode="MINMAX")
 RESULT["density_reset"] = [s.value_min, s.value_max]
 h = amrstitch.load(ARGS["path"], field="density", max_level=1)
 RESULT["density_data"] = list(h.value_range)
@@ -64,6 +65,6 @@ def test_settings_saved_in_blend(tmp_path):
     assert [round(p, 6) for p, _ in back["ramp"]] == [0.0, 0.4, 1.0]
     assert [round(c, 6) for c in back["ramp"][1][1]] == [0.9, 0.5, 0.1, 0.5]
     assert back["path"] == str(FRAME3.resolve())
-    assert r["reset"] == imp["data"]
+    assert r["reset"] == pytest.approx(r["energy_data"], rel=1e-6)
     assert r["density_reset"] == pytest.approx(r["density_data"], rel=1e-6)
-    assert r["density_reset"] != pytest.approx(imp["data"], rel=1e-3)
+    assert r["density_reset"] != pytest.approx(r["energy_data"], rel=1e-3)

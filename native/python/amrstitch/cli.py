@@ -15,9 +15,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-# (position, linear RGBA): transparent deep blue, through teal and amber, to opaque white.
+from . import colormaps, defaults
+
+# PNG background of the previews (scene-linear RGB): a dark blue-grey.
+DEFAULT_BACKGROUND = (0.010, 0.011, 0.016)
+
+# (position, linear RGBA): a faint deep blue haze (the domain shows even where the
+# field is at or below the range's low end), through teal and amber, to opaque white.
 DEFAULT_STOPS = (
-    (0.00, (0.02, 0.03, 0.20, 0.00)),
+    (0.00, (0.02, 0.03, 0.20, 0.05)),
     (0.30, (0.00, 0.35, 0.55, 0.08)),
     (0.60, (0.10, 0.75, 0.55, 0.30)),
     (0.85, (1.00, 0.65, 0.10, 0.65)),
@@ -50,8 +56,15 @@ def _srgb(linear: np.ndarray) -> np.ndarray:
     )
 
 
-def preview_rgba8(image: np.ndarray) -> np.ndarray:
-    """Premultiplied linear RGBA float -> straight-alpha sRGB uint8 (what PNG expects)."""
+def preview_rgba8(image: np.ndarray, background: Sequence[float] | None = None) -> np.ndarray:
+    """Premultiplied linear RGBA float -> straight-alpha sRGB uint8 (what PNG expects);
+    over an opaque scene-linear `background` colour when one is given."""
+    if background is not None:
+        bg = np.asarray(background, dtype=np.float32)[:3]
+        rgb = image[..., :3] + (1.0 - image[..., 3:4]) * bg
+        return np.round(np.concatenate([_srgb(rgb), np.ones_like(rgb[..., :1])], -1) * 255).astype(
+            np.uint8
+        )
     alpha = image[..., 3:4]
     colour = np.divide(image[..., :3], alpha, out=np.zeros_like(image[..., :3]), where=alpha > 0)
     out = np.concatenate([_srgb(colour), np.clip(alpha, 0.0, 1.0)], axis=-1)
@@ -88,15 +101,19 @@ def file_stem(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_-]", "_", name) or "amr"
 
 
-def write_pass(image: np.ndarray, stem: str) -> list[str]:
+def write_pass(
+    image: np.ndarray, stem: str, background: Sequence[float] | None = None
+) -> list[str]:
     """Write `stem`.exr (float, premultiplied alpha) and `stem`.png; return both paths.
 
-    image: (H, W, 4) float32 premultiplied RGBA, row 0 at the top.
+    image: (H, W, 4) float32 premultiplied RGBA, row 0 at the top. The PNG is the image
+    over `background` (scene-linear RGB, opaque), or with its alpha when that is None;
+    the EXR always keeps the alpha.
     """
     image = np.asarray(image, dtype=np.float32)
     exr, png = f"{stem}.exr", f"{stem}.png"
     _write(exr, image, "float")
-    _write(png, preview_rgba8(image), "uint8")
+    _write(png, preview_rgba8(image, background), "uint8")
     return [exr, png]
 
 
@@ -106,10 +123,15 @@ def write_pass(image: np.ndarray, stem: str) -> list[str]:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m amrstitch", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
-    r = sub.add_parser("render", help="render every progressive pass of a dataset")
+    r = sub.add_parser(
+        "render",
+        help="render every progressive pass of a dataset",
+        description="Without options the field, value range, scale, density and camera come "
+        "from the data (amrstitch.defaults), as in the Blender add-on.",
+    )
     r.add_argument("input", help="plotfile folder (or Header), AMRClaw fort.q file, .npz")
     r.add_argument("--out", required=True, help="output folder")
-    r.add_argument("--field", default=None, help="field to render (default: the first)")
+    r.add_argument("--field", default=None, help="field to render (default: from the data)")
     r.add_argument("--max-level", type=int, default=None, help="finest level to load")
     r.add_argument("--size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
     r.add_argument("--eye", type=float, nargs=3, help="camera position (default: framed)")
@@ -117,9 +139,54 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--up", type=float, nargs=3, default=(0.0, 0.0, 1.0))
     r.add_argument("--fov", type=float, default=40.0, help="vertical field of view, degrees")
     r.add_argument("--ortho-scale", type=float, help="orthographic view height instead")
-    r.add_argument("--range", type=float, nargs=2, metavar=("MIN", "MAX"))
-    r.add_argument("--log", action="store_true", help="log scale transfer function")
-    r.add_argument("--density", type=float, help="extinction per unit length at alpha 1")
+    r.add_argument(
+        "--range",
+        type=float,
+        nargs=2,
+        metavar=("MIN", "MAX"),
+        help="value range (default: median to 99.5th percentile of the cells)",
+    )
+    r.add_argument("--log", action="store_true", help="log scale (default: from the data)")
+    r.add_argument("--linear", action="store_true", help="linear scale (default: from the data)")
+    r.add_argument(
+        "--density",
+        type=float,
+        default=defaults.DEFAULT_DENSITY,
+        help="optical depth of an average ray through the domain at ramp alpha 1",
+    )
+    r.add_argument(
+        "--colormap",
+        choices=colormaps.COLORMAPS,
+        help="colour map (default: the blue-teal-amber default ramp)",
+    )
+    r.add_argument(
+        "--contours",
+        type=int,
+        default=0,
+        metavar="N",
+        help="N narrow Gaussian opacity bands across the range instead of a ramp",
+    )
+    r.add_argument(
+        "--background",
+        type=float,
+        nargs=3,
+        default=DEFAULT_BACKGROUND,
+        metavar=("R", "G", "B"),
+        help="PNG background, scene-linear RGB",
+    )
+    r.add_argument(
+        "--transparent", action="store_true", help="PNG with alpha instead of the background colour"
+    )
+    r.add_argument(
+        "--legend",
+        action="store_true",
+        help="also write a colour bar (<name>_legend.png) beside the render",
+    )
+    r.add_argument(
+        "--legend-in-image",
+        action="store_true",
+        help="composite the colour bar into the final image's PNG",
+    )
     r.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
     r.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
     r.add_argument("--samples-per-cell", type=int, default=4)  # bench/TRADEOFF.md
@@ -130,7 +197,7 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="also project transparent cells and count pixels whose ray segments do not "
         "chain (exit status 3 if any); the images are the same",
-    )
+    )  # fmt: skip
     return p
 
 
@@ -140,35 +207,78 @@ def _domain(h: object) -> tuple[np.ndarray, np.ndarray]:
     return origin + lo * dx, origin + (hi + 1) * dx
 
 
+def load_default_field(path: str, field: str | None, max_level: int | None) -> object:
+    """The hierarchy of `field`, or of the default field (amrstitch.defaults)."""
+    import amrstitch
+    from amrstitch.layout import read_layout
+
+    if field is not None:
+        return amrstitch.load(path, field=field, max_level=max_level)
+    lay = read_layout(path, max_level)
+    loaded: dict[str, object] = {}
+
+    def value_range(name: str) -> tuple[float, float]:
+        loaded[name] = amrstitch.load(path, field=name, max_level=max_level)
+        return loaded[name].value_range
+
+    name = defaults.choose_field(lay.fields, lay.field_ranges, value_range)
+    return loaded.get(name) or amrstitch.load(path, field=name, max_level=max_level)
+
+
+def default_camera(lo: np.ndarray, hi: np.ndarray, args: argparse.Namespace) -> object:
+    """The camera of the arguments; what they leave open frames the whole domain."""
+    import amrstitch
+
+    width, height = args.size
+    target = np.asarray(args.target, dtype=np.float64) if args.target else (lo + hi) / 2
+    corners = defaults.box_corners(lo, hi)
+    direction = np.asarray(args.eye) - target if args.eye else defaults.DEFAULT_DIRECTION
+    right, up, forward = defaults.look_axes(direction, args.up)
+    aspect = width / height
+    if args.ortho_scale:
+        size = float(np.ptp(corners, axis=0).max())
+        eye = np.asarray(args.eye) if args.eye else target - forward * 2.0 * size
+        return amrstitch.Camera.orthographic(
+            [float(v) for v in eye], [float(v) for v in target], args.up, args.ortho_scale,
+            width, height,
+        )  # fmt: skip
+    if args.eye:
+        eye = np.asarray(args.eye, dtype=np.float64)
+    else:
+        ty = float(np.tan(np.radians(args.fov) / 2))
+        tx = ty * aspect
+        distance = defaults.fit_distance(corners, target, right, up, forward, (-tx, tx), (-ty, ty))
+        eye = target - forward * distance
+    return amrstitch.Camera.look_at(
+        [float(v) for v in eye], [float(v) for v in target], args.up, args.fov, width, height
+    )
+
+
 def render_command(args: argparse.Namespace) -> int:
     import amrstitch
 
-    h = amrstitch.load(args.input, field=args.field, max_level=args.max_level)
+    h = load_default_field(args.input, args.field, args.max_level)
     lo, hi = _domain(h)
-    centre, radius = (lo + hi) / 2, float(np.linalg.norm(hi - lo) / 2)
-    target = np.asarray(args.target) if args.target else centre
-    if args.eye:
-        eye = np.asarray(args.eye)
+    cam = default_camera(lo, hi, args)
+    auto = defaults.value_defaults(h) if not (args.range and (args.log or args.linear)) else None
+    vmin, vmax = args.range if args.range else (auto.vmin, auto.vmax)
+    scale = "log" if args.log else "linear" if args.linear else auto.scale
+    if args.colormap:
+        rgba = stops_rgba(colormaps.preset_stops(args.colormap))
     else:
-        direction = np.array([1.0, -1.4, 0.9]) / np.linalg.norm([1.0, -1.4, 0.9])
-        eye = target + direction * 1.1 * radius / np.sin(np.radians(args.fov) / 2)
-    width, height = args.size
-    eye, target = [float(v) for v in eye], [float(v) for v in target]
-    if args.ortho_scale:
-        cam = amrstitch.Camera.orthographic(eye, target, args.up, args.ortho_scale, width, height)
-    else:
-        cam = amrstitch.Camera.look_at(eye, target, args.up, args.fov, width, height)
-    vmin, vmax = args.range if args.range else h.value_range
-    rgba = stops_rgba()
-    # Ramp alpha times density is extinction per unit length -> opacity of a unit slab.
-    density = args.density if args.density else 4.0 / (2 * radius)
-    rgba[:, 3] = slab_opacity(rgba[:, 3], density)
-    tf = amrstitch.TransferFunction(rgba, vmin, vmax, "log" if args.log else "linear")
+        rgba = stops_rgba()
+    if args.contours:
+        rgba[:, 3] = colormaps.contour_alpha(np.linspace(0, 1, len(rgba)), args.contours)
+    extinction = defaults.extinction_per_unit(args.density, defaults.domain_size(lo, hi))
+    rgba[:, 3] = slab_opacity(rgba[:, 3], extinction)
+    tf = amrstitch.TransferFunction(rgba, vmin, vmax, scale)
     n = h.num_levels
     opacity = (list(args.opacity or []) + [1.0] * n)[:n]
     saturation = (list(args.saturation or []) + [1.0] * n)[:n]
     os.makedirs(args.out, exist_ok=True)
     stem = os.path.join(args.out, file_stem(os.path.basename(os.path.normpath(h.source))))
+    background = None if args.transparent else tuple(args.background)
+    print(f"amrstitch: field {h.field}, range {vmin:.6g} .. {vmax:.6g} ({scale})")
     last = None
     cracked = False
     for index, rendered in enumerate(
@@ -184,7 +294,7 @@ def render_command(args: argparse.Namespace) -> int:
             check_watertight=args.check_watertight,
         )
     ):
-        for path in write_pass(rendered.image, f"{stem}_pass{index}"):
+        for path in write_pass(rendered.image, f"{stem}_pass{index}", background):
             print(f"amrstitch: wrote {path}")
         if args.check_watertight:
             unchained = rendered.stats["unchained_pixels"]
@@ -193,7 +303,7 @@ def render_command(args: argparse.Namespace) -> int:
             cracked = cracked or unchained > 0
         last = rendered
     if last is not None:
-        for path in write_pass(last.image, stem):
+        for path in write_pass(last.image, stem, background):
             print(f"amrstitch: wrote {path}")
     if cracked:
         print("amrstitch: error: some pixels' ray segments do not chain", file=sys.stderr)

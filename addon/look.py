@@ -1,0 +1,147 @@
+"""How a dataset looks: colour-map presets, the contour style, background, legend.
+
+Settings live in `collection.amr.look` (saved in the .blend). `transfer_rgba` turns
+them and the dataset's colour ramp into the table the renderer takes; it is called by
+render_job.snapshot so the operator, the CLI and the render engine agree.
+"""
+
+import bpy
+import numpy as np
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty
+
+from amrstitch import colormaps, defaults
+from amrstitch.cli import DEFAULT_BACKGROUND, slab_opacity
+
+from . import transfer
+
+_PRESET_ITEMS = [("DEFAULT", "Default", "Deep blue through teal and amber to white")] + [
+    (name.upper(), name.capitalize(), desc)
+    for name, desc in (
+        ("viridis", "Perceptually uniform: blue, green, yellow"),
+        ("inferno", "Perceptually uniform: black, red, yellow, white"),
+        ("magma", "Perceptually uniform: black, purple, orange, pale yellow"),
+        ("plasma", "Perceptually uniform: blue, magenta, yellow"),
+        ("cividis", "Perceptually uniform and readable with colour-vision deficiency"),
+        ("coolwarm", "Diverging: blue through grey to red (Moreland)"),
+    )
+]
+
+
+def apply_preset(ramp: bpy.types.ColorRamp, preset: str) -> None:
+    """Replace the ramp's colours by a preset, keeping its opacity profile."""
+    if preset == "DEFAULT":
+        from amrstitch.cli import DEFAULT_STOPS
+
+        transfer.set_ramp(ramp, DEFAULT_STOPS)
+        return
+    count = 17
+    alpha = [ramp.evaluate(float(t))[3] for t in np.linspace(0.0, 1.0, count)]
+    transfer.set_ramp(ramp, colormaps.preset_stops(preset.lower(), alpha, count))
+
+
+def _preset_update(self: "AMRLookSettings", _context: bpy.types.Context) -> None:
+    ramp = self.id_data.amr.ramp
+    if ramp is not None:
+        apply_preset(ramp.color_ramp, self.colormap)
+
+
+class AMRLookSettings(bpy.types.PropertyGroup):
+    """Colour map, opacity style, background and legend of one dataset's renders."""
+
+    colormap: EnumProperty(
+        name="Colour Map",
+        description="Preset colours for the transfer function's ramp (its opacity is "
+        "kept; the ramp stays editable)",
+        items=_PRESET_ITEMS,
+        default="DEFAULT",
+        update=_preset_update,
+    )
+    style: EnumProperty(
+        name="Style",
+        description="How the ramp becomes opacity",
+        items=(
+            ("RAMP", "Ramp", "Opacity is the ramp's alpha"),
+            (
+                "CONTOURS",
+                "Contours",
+                "Narrow Gaussian opacity bands across the range, "
+                "coloured by the ramp (yt's layers)",
+            ),
+        ),  # fmt: skip
+        default="RAMP",
+    )
+    contour_count: IntProperty(
+        name="Contours",
+        description="Number of bands, evenly spaced across the value range",
+        default=5,
+        min=1,
+        max=64,
+        soft_max=16,
+    )
+    contour_width: FloatProperty(
+        name="Width",
+        description="Width (standard deviation) of each band as a fraction of the spacing",
+        default=0.12,
+        min=0.01,
+        max=1.0,
+        subtype="FACTOR",
+    )
+    background: FloatVectorProperty(
+        name="Background",
+        description="Colour behind the volume in PNG previews (the EXR keeps alpha)",
+        subtype="COLOR",
+        size=3,
+        min=0.0,
+        max=1.0,
+        default=DEFAULT_BACKGROUND,
+    )
+    transparent: BoolProperty(
+        name="Transparent",
+        description="Write PNG previews with alpha instead of the background colour",
+        default=False,
+    )
+    legend: BoolProperty(
+        name="Write Legend",
+        description="Write a colour bar (field, range, ticks, level colours) beside the "
+        "render as <dataset>_legend.png",
+        default=False,
+    )
+    legend_in_image: BoolProperty(
+        name="Legend in Image",
+        description="Composite the colour bar into the final image's PNG",
+        default=False,
+    )
+
+
+def png_background(coll: bpy.types.Collection) -> tuple[float, float, float] | None:
+    """The PNG preview's background colour, or None for a transparent preview."""
+    look = coll.amr.look
+    return None if look.transparent else tuple(look.background)
+
+
+def transfer_rgba(coll: bpy.types.Collection) -> np.ndarray:
+    """The renderer's (K, 4) table: the ramp (or the contour style on its colours),
+    alpha turned into the opacity of a slab one data unit thick."""
+    s = coll.amr
+    rgba = transfer.sample_ramp(s.ramp.color_ramp) if s.ramp else colour_default()
+    if s.look.style == "CONTOURS":
+        rgba[:, 3] = colormaps.contour_alpha(
+            np.linspace(0.0, 1.0, len(rgba)), s.look.contour_count, s.look.contour_width
+        )
+    size = s.domain_size if s.domain_size > 0 else 1.0
+    rgba[:, 3] = slab_opacity(rgba[:, 3], defaults.extinction_per_unit(s.density, size))
+    return rgba
+
+
+def colour_default() -> np.ndarray:
+    from amrstitch.cli import stops_rgba
+
+    return stops_rgba()
+
+
+def register() -> None:
+    bpy.utils.register_class(AMRLookSettings)
+
+
+def unregister() -> None:
+    bpy.utils.unregister_class(AMRLookSettings)
