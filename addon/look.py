@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, FloatVectorProperty, IntProperty
 
-from amrstitch import colormaps, defaults
+from amrstitch import colormaps
 from amrstitch.cli import DEFAULT_BACKGROUND, slab_opacity
 
 from . import transfer
@@ -119,17 +119,24 @@ def png_background(coll: bpy.types.Collection) -> tuple[float, float, float] | N
     return None if look.transparent else tuple(look.background)
 
 
+def transfer_unit(coll: bpy.types.Collection) -> float:
+    """The slab thickness (data units) the table's alpha refers to: the domain's mean
+    chord, so the table does not saturate on a tiny domain or vanish on a huge one."""
+    size = coll.amr.domain_size
+    return float(size) if size > 0 else 1.0
+
+
 def transfer_rgba(coll: bpy.types.Collection) -> np.ndarray:
     """The renderer's (K, 4) table: the ramp (or the contour style on its colours),
-    alpha turned into the opacity of a slab one data unit thick."""
+    alpha turned into the opacity of a slab `transfer_unit` thick (density is the
+    optical depth of that slab at ramp alpha 1)."""
     s = coll.amr
     rgba = transfer.sample_ramp(s.ramp.color_ramp) if s.ramp else colour_default()
     if s.look.style == "CONTOURS":
         rgba[:, 3] = colormaps.contour_alpha(
             np.linspace(0.0, 1.0, len(rgba)), s.look.contour_count, s.look.contour_width
         )
-    size = s.domain_size if s.domain_size > 0 else 1.0
-    rgba[:, 3] = slab_opacity(rgba[:, 3], defaults.extinction_per_unit(s.density, size))
+    rgba[:, 3] = slab_opacity(rgba[:, 3], s.density)
     return rgba
 
 

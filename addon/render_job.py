@@ -73,7 +73,7 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
         samples_per_cell=s.samples_per_cell,
         mapping=s.mapping.lower(),
         check_watertight=s.check_watertight,
-        extra={"png_background": look.png_background(coll)},
+        extra={"png_background": look.png_background(coll), "tf_unit": look.transfer_unit(coll)},
     )
 
 
@@ -88,7 +88,8 @@ def passes(snap: RenderSnapshot, control: object) -> Iterator[object]:
 
     mesh = dataset.mesh(snap.path, snap.field, snap.max_level)
     cam = amrstitch.Camera.from_matrices(snap.view, snap.projection, snap.width, snap.height)
-    tf = amrstitch.TransferFunction(snap.rgba, snap.vmin, snap.vmax, snap.value_scale)
+    unit = snap.extra.get("tf_unit", 1.0)  # the slab thickness the table's alpha is for
+    tf = amrstitch.TransferFunction(snap.rgba, snap.vmin, snap.vmax, snap.value_scale, unit)
     num_levels = dataset.hierarchy(snap.path, snap.field, snap.max_level).num_levels
     yield from amrstitch.render(
         mesh,

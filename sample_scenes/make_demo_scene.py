@@ -43,7 +43,9 @@ STOPS = (
     (3.35, (1.00, 1.00, 0.90, 1.00)),
 )
 
-DENSITY = 3.0  # extinction per world unit where the ramp's alpha is 1
+# Optical depth of an average ray through the domain (mean chord 4/3 of [0, 2]^3) where
+# the ramp's alpha is 1: 3 per unit length.
+DENSITY = 4.0
 VIEW = (-1.0, -1.2, 0.9)  # camera direction from the centre: the cut faces x=0, y=0
 
 
@@ -64,6 +66,7 @@ def make_scene(size: tuple[int, int] = (640, 480)) -> bpy.types.Collection:
         raise RuntimeError("import failed")
     coll = scene.amr.dataset
     s = coll.amr
+    bpy.ops.amr.reset_range(mode="MINMAX")  # the stops below are placed on min..max
     addon_module("transfer").set_ramp(s.ramp.color_ramp, transfer_stops(s.value_min, s.value_max))
     s.density = DENSITY
     # Coarse levels a little desaturated, so the refinement reads at a glance.

@@ -269,9 +269,9 @@ def render_command(args: argparse.Namespace) -> int:
         rgba = stops_rgba()
     if args.contours:
         rgba[:, 3] = colormaps.contour_alpha(np.linspace(0, 1, len(rgba)), args.contours)
-    extinction = defaults.extinction_per_unit(args.density, defaults.domain_size(lo, hi))
-    rgba[:, 3] = slab_opacity(rgba[:, 3], extinction)
-    tf = amrstitch.TransferFunction(rgba, vmin, vmax, scale)
+    # Alpha is the opacity of a slab one mean chord of the domain thick (any data size).
+    rgba[:, 3] = slab_opacity(rgba[:, 3], args.density)
+    tf = amrstitch.TransferFunction(rgba, vmin, vmax, scale, defaults.domain_size(lo, hi))
     n = h.num_levels
     opacity = (list(args.opacity or []) + [1.0] * n)[:n]
     saturation = (list(args.saturation or []) + [1.0] * n)[:n]

@@ -2,7 +2,7 @@
 
 The perceptually uniform maps of Smith and van der Walt (viridis, inferno, magma,
 plasma; CC0) and Nunez et al. (cividis), and Moreland's diverging cool-warm map, each
-sampled at 33 evenly spaced points in sRGB (8 bits per channel) from their published
+sampled at 65 evenly spaced points in sRGB (8 bits per channel) from their published
 definitions (the tables were taken from matplotlib 3 at development time; the tests
 compare them with it). ``colormap_rgb`` interpolates them in sRGB and returns
 scene-linear colours, which is what the renderer and Blender's colour ramps hold.
@@ -29,37 +29,49 @@ __all__ = [
     "srgb_to_linear",
 ]
 
-# 33 sRGB samples per map, 6 hex digits each, evenly spaced from 0 to 1.
+# 65 sRGB samples per map, 6 hex digits each, evenly spaced from 0 to 1.
 _TABLES = {
     "viridis": (
-        "440154470d6048186a482374472d7b4537814240863e49893b528b375b8d33638d"
-        "2f6b8e2c728e297a8e26828e23898e21918c1f988b1fa08822a78528ae8032b67a"
-        "3fbc734ec36b5ec96270cf5784d44b98d83eaddc30c2df23d8e219ece51bfde725"
+        "44015446065a470d6047136548186a481d6f482374482878472d7b46327e453681443b84424086404587"
+        "3f49893d4e8a3b528b39568c375a8d355e8d33638d31668e2f6a8e2e6e8e2c728e2b768e297a8e287d8e"
+        "26818e25858e23898e228c8d21908c20948c1f988b1e9b8a1f9f8820a38721a68524aa8328ae802cb17e"
+        "31b57b37b8773ebc7445bf704cc26c54c6675dc96365cc5d6ece5878d15282d34c8cd64696d83fa0da39"
+        "abdc32b5de2bc0df24cbe11fd5e21ae0e318eae51af4e61efde725"
     ),
     "inferno": (
-        "0000040403120b0724150b37210c4a2f0a5b3d09654a0c6b57106e64156e71196e"
-        "7d1e6d8a226a972766a32c61b0315bbc3754c73e4cd24644db503be45a31eb6628"
-        "f1731df68013f98e09fb9d07fcac11fbbc21f9cb35f5db4cf2ea69f3f68afcffa4"
+        "00000402010a04031207051b0b072410092d150b371a0c40210c4a270b532e0a5a3609603c0965430a68"
+        "4a0c6b500e6c57106d5d126e63146e6a176e70196e761b6d7d1e6d83206b89226a9024689627669c2964"
+        "a32b61a92e5faf315cb53458bb3755c13a51c63e4dcc4149d14644d64a40db4f3bdf5437e35932e75f2d"
+        "eb6528ee6b23f1711ef47819f67f14f8860ff98d0afa9407fb9c06fca309fcab0ffcb217fbba1ffac228"
+        "f9ca32f7d23df5d949f3e156f2e865f1ef75f3f586f6fa96fcffa4"
     ),
     "magma": (
-        "0000040303120a0822130d341d114729115a36106b440f7651127c5d177f6a1c81"
-        "762181832681902a819c2e7faa337db73779c43c75d0416fdc4869e75263ef5d5e"
-        "f56b5cf9795dfc8961fd9869fea772feb67cfec488fed395fde2a3fcf0b2fcfdbf"
+        "00000402010903031106051a0a08220e0b2b130d33180f3d1d114622115028115a2f116336106a3d0f71"
+        "430f764a107950127c57147e5d177f631980691c816f1e817621817c23828226818928818f2a81952c80"
+        "9c2e7fa2307ea9327daf347bb63779bc3977c33b75c93e72cf4170d6446ddb486ae14c66e65163ea5661"
+        "ee5c5ef2635df5695cf7715cf9785dfa805efb8761fc8f64fd9668fe9e6cfea571fead76feb47bfebb81"
+        "fec387feca8dfed194fed99bfde0a2fde7a9fceeb0fcf6b8fcfdbf"
     ),
     "plasma": (
-        "0d08872206903105973f049c4c02a15901a56600a77201a87e03a88a09a59511a1"
-        "a01a9caa2395b32c8ebc3587c43e7fcc4778d35171da5a6ae06363e66c5ceb7655"
-        "f0804ef58b47f89540fba139fdac33feb82cfdc527fcd225f8df25f4ed27f0f921"
+        "0d088719068b2206902a05933105963804993f049c46039f4c02a15302a35901a55f01a66600a76c00a8"
+        "7201a87801a87e03a88405a78909a68f0da49511a29a169f9f1a9ca41e99a92396ae2792b22c8eb7308b"
+        "bb3587bf3983c33e80c7427ccb4778cf4b75d25071d6546dd9596adc5e67e06263e36760e66c5ce87059"
+        "eb7555ee7a52f07f4ff2844bf48a48f68f44f89441f99a3dfb9f3afca537fdab33fdb130feb72dfebd2a"
+        "fdc328fdca26fcd025fbd724f9dd25f7e426f5eb27f2f227f0f921"
     ),
     "cividis": (
-        "00224e00285b002e6a0533711a386f273e6e32436d3b496c434e6c4b546c535a6d"
-        "5a5f6e61656f686a716f70737676767d7c788482798c8878938e789b9476a39a74"
-        "aba072b4a76fbcae6cc4b468cdbb63d5c25edec958e7d150f0d846f9e03afee838"
+        "00224e00255400285b002b62002e6a0030700433711135701a386f213b6e273e6e2d416d32436d36466c"
+        "3b496c3f4c6c434e6c47516c4b546c4f576c52596d565c6d5a5f6e5d626e61656f646770686a716b6d72"
+        "6f70737273747576767978777c7b78807e788481798784788b87788f8a78938d789790779b93769f9676"
+        "a39a75a79d74aba072afa371b3a670b7aa6ebbad6cbfb06bc3b469c8b766ccba64d0be61d4c15fd9c55c"
+        "ddc958e1cc55e6d051ead44cefd748f4db42f8df3cfde334fee838"
     ),
     "coolwarm": (
-        "3b4cc0445acc4e68d85875e16282ea6c8ff1779af782a6fb8db0fe98b9ffa3c2fe"
-        "aec9fcb9d0f9c3d5f4ccd9edd5dbe5dddcdce5d8d1ecd3c5f1ccb8f5c4acf7ba9f"
-        "f7b093f6a586f4987af08b6eeb7d62e46e56dd5f4bd44e41ca3b37be242eb40426"
+        "3b4cc03f53c6445acc4961d24d68d7526edc5775e15d7be66282ea6788ee6c8ef17294f4779af77ca0f9"
+        "82a5fb87aafc8db0fe93b4fe98b9ff9ebdffa3c2fea8c5feaec9fcb3ccfbb8d0f9bdd2f7c2d5f4c7d7f1"
+        "ccd9eed0daead5dbe6d9dce1dddddde1dbd7e5d8d1e8d6cbecd3c5eed0bff1ccb9f3c8b3f4c4adf6c0a7"
+        "f7bba0f7b69af7b194f7ab8df7a687f5a081f49a7bf29375f18d6fee8669ec7f63e8775de57058e16852"
+        "de604dd95847d55042d0473dcb3e38c53334c0282fba162bb40426"
     ),
 }
 COLORMAPS = tuple(_TABLES)
