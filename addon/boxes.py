@@ -3,21 +3,13 @@
 import bpy
 import numpy as np
 
+from amrstitch.colormaps import LEVEL_COLOURS  # shared with legends
+
 # Corner c of a box takes hi on axis a where bit a of c is set.
 _CORNER_BITS = np.array([[(c >> a) & 1 for a in range(3)] for c in range(8)], dtype=bool)
 # The 12 edges join corners that differ in exactly one bit.
 _BOX_EDGES = np.array(
     [(c, c | (1 << a)) for c in range(8) for a in range(3) if not c & (1 << a)], dtype=np.int32
-)
-
-# Per-level colours (linear RGBA): cool coarse levels, warm fine ones.
-LEVEL_COLOURS = (
-    (0.30, 0.45, 0.80, 1.0),
-    (0.20, 0.70, 0.35, 1.0),
-    (0.95, 0.65, 0.10, 1.0),
-    (0.90, 0.25, 0.15, 1.0),
-    (0.75, 0.25, 0.80, 1.0),
-    (0.20, 0.75, 0.80, 1.0),
 )
 
 

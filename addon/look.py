@@ -126,18 +126,59 @@ def transfer_unit(coll: bpy.types.Collection) -> float:
     return float(size) if size > 0 else 1.0
 
 
-def transfer_rgba(coll: bpy.types.Collection) -> np.ndarray:
-    """The renderer's (K, 4) table: the ramp (or the contour style on its colours),
-    alpha turned into the opacity of a slab `transfer_unit` thick (density is the
-    optical depth of that slab at ramp alpha 1)."""
+def ramp_rgba(coll: bpy.types.Collection) -> np.ndarray:
+    """The base transfer function over [0, 1]: the ramp, or the contour style on its
+    colours; alpha as the ramp holds it (what the legend shows)."""
     s = coll.amr
     rgba = transfer.sample_ramp(s.ramp.color_ramp) if s.ramp else colour_default()
     if s.look.style == "CONTOURS":
         rgba[:, 3] = colormaps.contour_alpha(
             np.linspace(0.0, 1.0, len(rgba)), s.look.contour_count, s.look.contour_width
         )
-    rgba[:, 3] = slab_opacity(rgba[:, 3], s.density)
     return rgba
+
+
+def transfer_rgba(coll: bpy.types.Collection) -> np.ndarray:
+    """The renderer's (K, 4) table: ramp_rgba with alpha turned into the opacity of a
+    slab `transfer_unit` thick (density is that slab's optical depth at alpha 1)."""
+    rgba = ramp_rgba(coll)
+    rgba[:, 3] = slab_opacity(rgba[:, 3], coll.amr.density)
+    return rgba
+
+
+def legend_request(coll: bpy.types.Collection) -> dict | None:
+    """What a render's legend needs (plain data for the snapshot), None when off."""
+    s = coll.amr
+    if not (s.look.legend or s.look.legend_in_image):
+        return None
+    return {
+        "field": s.field,
+        "range": (s.value_min, s.value_max),
+        "scale": s.value_scale.lower(),
+        "rgba": ramp_rgba(coll),
+        "levels": len(s.levels),
+        "write": s.look.legend,
+        "composite": s.look.legend_in_image,
+    }
+
+
+def legend_outputs(request: dict | None, image: np.ndarray, stem: str) -> tuple:
+    """(final image, files written): the colour bar beside the render as
+    `<stem>_legend.png` and/or composited into the final image."""
+    if request is None:
+        return image, []
+    from amrstitch import legend
+    from amrstitch.cli import write_legend
+
+    vmin, vmax = request["range"]
+    bar = legend.colour_bar(
+        request["field"], vmin, vmax, request["scale"], request["rgba"], image.shape[0],
+        levels=request["levels"],
+    )  # fmt: skip
+    written = [write_legend(bar, f"{stem}_legend.png")] if request["write"] else []
+    if request["composite"]:
+        image = legend.composite(image, bar)
+    return image, written
 
 
 def colour_default() -> np.ndarray:

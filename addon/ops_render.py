@@ -9,7 +9,7 @@ from bpy.props import StringProperty
 
 from amrstitch.cli import file_stem, write_pass
 
-from . import render_job
+from . import look, render_job
 from .worker import RenderWorker
 
 
@@ -56,7 +56,8 @@ def render_to_files(
     if last is not None:
         show_pass(snap.name, last.image)
         if not control.cancelled:
-            written += write_pass(last.image, stem, background)
+            final, legend_files = look.legend_outputs(snap.extra.get("legend"), last.image, stem)
+            written += write_pass(final, stem, background) + legend_files
     return written
 
 

@@ -73,7 +73,11 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
         samples_per_cell=s.samples_per_cell,
         mapping=s.mapping.lower(),
         check_watertight=s.check_watertight,
-        extra={"png_background": look.png_background(coll), "tf_unit": look.transfer_unit(coll)},
+        extra={
+            "png_background": look.png_background(coll),
+            "tf_unit": look.transfer_unit(coll),
+            "legend": look.legend_request(coll),
+        },
     )
 
 

@@ -96,6 +96,12 @@ def _write(path: str, pixels: np.ndarray, fmt: str) -> None:
     os.replace(partial, path)
 
 
+def write_legend(bar: object, path: str) -> str:
+    """A legend as PNG (opaque: its panel is composited over black)."""
+    _write(path, preview_rgba8(bar.image, (0.0, 0.0, 0.0)), "uint8")
+    return path
+
+
 def file_stem(name: str) -> str:
     """A dataset name as a file name stem: fort.q0003 -> fort_q0003."""
     return re.sub(r"[^A-Za-z0-9_-]", "_", name) or "amr"
@@ -260,6 +266,7 @@ def render_command(args: argparse.Namespace) -> int:
     h = load_default_field(args.input, args.field, args.max_level)
     lo, hi = _domain(h)
     cam = default_camera(lo, hi, args)
+    height = args.size[1]
     auto = defaults.value_defaults(h) if not (args.range and (args.log or args.linear)) else None
     vmin, vmax = args.range if args.range else (auto.vmin, auto.vmax)
     scale = "log" if args.log else "linear" if args.linear else auto.scale
@@ -269,6 +276,7 @@ def render_command(args: argparse.Namespace) -> int:
         rgba = stops_rgba()
     if args.contours:
         rgba[:, 3] = colormaps.contour_alpha(np.linspace(0, 1, len(rgba)), args.contours)
+    ramp = rgba.copy()  # what the legend shows (ramp alpha as the opacity profile)
     # Alpha is the opacity of a slab one mean chord of the domain thick (any data size).
     rgba[:, 3] = slab_opacity(rgba[:, 3], args.density)
     tf = amrstitch.TransferFunction(rgba, vmin, vmax, scale, defaults.domain_size(lo, hi))
@@ -303,7 +311,17 @@ def render_command(args: argparse.Namespace) -> int:
             cracked = cracked or unchained > 0
         last = rendered
     if last is not None:
-        for path in write_pass(last.image, stem, background):
+        final = last.image
+        if args.legend or args.legend_in_image:
+            from . import legend
+
+            bar = legend.colour_bar(h.field, vmin, vmax, scale, ramp, height, levels=n)
+            if args.legend:
+                write_legend(bar, f"{stem}_legend.png")
+                print(f"amrstitch: wrote {stem}_legend.png")
+            if args.legend_in_image:
+                final = legend.composite(final, bar)
+        for path in write_pass(final, stem, background):
             print(f"amrstitch: wrote {path}")
     if cracked:
         print("amrstitch: error: some pixels' ray segments do not chain", file=sys.stderr)

@@ -22,6 +22,7 @@ import numpy as np
 __all__ = [
     "COLORMAPS",
     "DEFAULT_ALPHA",
+    "LEVEL_COLOURS",
     "colormap_rgb",
     "contour_alpha",
     "preset_stops",
@@ -75,6 +76,17 @@ _TABLES = {
     ),
 }
 COLORMAPS = tuple(_TABLES)
+
+# Per-level colours (linear RGBA) of grid boxes and legends: cool coarse levels, warm
+# fine ones.
+LEVEL_COLOURS = (
+    (0.30, 0.45, 0.80, 1.0),
+    (0.20, 0.70, 0.35, 1.0),
+    (0.95, 0.65, 0.10, 1.0),
+    (0.90, 0.25, 0.15, 1.0),
+    (0.75, 0.25, 0.80, 1.0),
+    (0.20, 0.75, 0.80, 1.0),
+)
 
 # (position, alpha) of the default opacity profile (that of cli.DEFAULT_STOPS).
 DEFAULT_ALPHA = ((0.0, 0.05), (0.3, 0.08), (0.6, 0.3), (0.85, 0.65), (1.0, 1.0))
