@@ -106,6 +106,29 @@ class AMRLookSettings(bpy.types.PropertyGroup):
         "render as <dataset>_legend.png",
         default=False,
     )
+    boxes_in_render: BoolProperty(
+        name="Boxes in Render",
+        description="Draw the grid boxes of the levels shown in the viewport into the "
+        "rendered passes, in the level colours (drawn over the volume)",
+        default=False,
+    )
+    box_line_width: FloatProperty(
+        name="Line Width",
+        description="Width of the box lines in pixels",
+        default=1.0,
+        min=0.5,
+        max=20.0,
+        soft_max=6.0,
+        subtype="PIXEL",
+    )
+    box_opacity: FloatProperty(
+        name="Line Opacity",
+        description="Opacity of the box lines",
+        default=0.8,
+        min=0.0,
+        max=1.0,
+        subtype="FACTOR",
+    )
     legend_in_image: BoolProperty(
         name="Legend in Image",
         description="Composite the colour bar into the final image's PNG",
@@ -162,6 +185,37 @@ def legend_request(coll: bpy.types.Collection) -> dict | None:
     }
 
 
+def boxes_request(coll: bpy.types.Collection) -> dict | None:
+    """The box edges (data coordinates, from the level meshes) for drawing into the
+    render, None when off."""
+    s = coll.amr
+    if not s.look.boxes_in_render:
+        return None
+    edges = []
+    for level, item in enumerate(s.levels):
+        if not item.show_boxes or item.collection is None or not item.collection.objects:
+            continue
+        mesh = item.collection.objects[0].data
+        co = np.empty(len(mesh.vertices) * 3, dtype=np.float64)
+        mesh.vertices.foreach_get("co", co)
+        ends = np.empty(len(mesh.edges) * 2, dtype=np.int64)
+        mesh.edges.foreach_get("vertices", ends)
+        edges.append((level, co.reshape(-1, 3)[ends.reshape(-1, 2)]))
+    return {"edges": edges, "width": s.look.box_line_width, "opacity": s.look.box_opacity}
+
+
+def draw_boxes(request: dict | None, snap: object, image: np.ndarray, levels: tuple) -> np.ndarray:
+    """A pass with the boxes of the levels it shows drawn in (unchanged when off)."""
+    if request is None:
+        return image
+    import amrstitch
+    from amrstitch import overlay
+
+    cam = amrstitch.Camera.from_matrices(snap.view, snap.projection, snap.width, snap.height)
+    edges = [(lev, e) for lev, e in request["edges"] if lev in levels]
+    return overlay.draw_boxes(image, cam, edges, request["width"], request["opacity"])
+
+
 def legend_outputs(request: dict | None, image: np.ndarray, stem: str) -> tuple:
     """(final image, files written): the colour bar beside the render as
     `<stem>_legend.png` and/or composited into the final image."""
@@ -171,13 +225,24 @@ def legend_outputs(request: dict | None, image: np.ndarray, stem: str) -> tuple:
     from amrstitch.cli import write_legend
 
     vmin, vmax = request["range"]
-    bar = legend.colour_bar(
-        request["field"], vmin, vmax, request["scale"], request["rgba"], image.shape[0],
-        levels=request["levels"],
-    )  # fmt: skip
-    written = [write_legend(bar, f"{stem}_legend.png")] if request["write"] else []
+
+    def bar(height: int) -> object:
+        return legend.colour_bar(
+            request["field"], vmin, vmax, request["scale"], request["rgba"], height,
+            levels=request["levels"],
+        )  # fmt: skip
+
+    # The file beside the render stays readable even for a thumbnail-sized render.
+    written = (
+        [write_legend(bar(max(image.shape[0], 160)), f"{stem}_legend.png")]
+        if request["write"]
+        else []
+    )
     if request["composite"]:
-        image = legend.composite(image, bar)
+        try:
+            image = legend.composite(image, bar(image.shape[0]))
+        except ValueError:  # too small an image for a bar: leave it as rendered
+            pass
     return image, written
 
 

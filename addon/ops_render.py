@@ -49,14 +49,16 @@ def render_to_files(
     for index, rendered in enumerate(render_job.passes(snap, control)):
         if control.cancelled:
             break  # cancelled: write nothing more
-        written += write_pass(rendered.image, f"{stem}_pass{index}", background)
+        image = look.draw_boxes(snap.extra.get("boxes"), snap, rendered.image, rendered.levels)
+        written += write_pass(image, f"{stem}_pass{index}", background)
         last = rendered
+        last_image = image
         if on_pass is not None:
             on_pass(index, rendered)
     if last is not None:
         show_pass(snap.name, last.image)
         if not control.cancelled:
-            final, legend_files = look.legend_outputs(snap.extra.get("legend"), last.image, stem)
+            final, legend_files = look.legend_outputs(snap.extra.get("legend"), last_image, stem)
             written += write_pass(final, stem, background) + legend_files
     return written
 
@@ -102,12 +104,16 @@ class AMR_OT_render(bpy.types.Operator):
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
         scene = context.scene
-        return (
-            not cls._running
-            and scene is not None
-            and scene.camera is not None
-            and render_job.active_dataset(scene) is not None
-        )
+        why = None  # a failed poll says why (shown on the greyed-out button)
+        if cls._running:
+            why = "An AMR render is running (Esc cancels it)"
+        elif scene is None or render_job.active_dataset(scene) is None:
+            why = "No AMR dataset in the scene (File > Import > AMR Hierarchy)"
+        elif scene.camera is None:
+            why = "The scene has no camera (AMR > Frame Camera makes one)"
+        if why is not None:
+            cls.poll_message_set(why)
+        return why is None
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         if bpy.app.background or context.window is None:

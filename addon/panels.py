@@ -1,6 +1,7 @@
 """Sidebar panels (3D View > Sidebar > AMR) for the active dataset's settings."""
 
 import bpy
+from bpy.app.translations import pgettext_iface as iface_
 
 from . import render_job
 from .properties import KEY_PATH, KEY_TIME
@@ -37,7 +38,8 @@ class VIEW3D_PT_amr_dataset(_AMRPanel, bpy.types.Panel):
             return
         col = layout.column(align=True)
         col.label(text=bpy.path.basename(coll.get(KEY_PATH, "")), icon="FILE_VOLUME")
-        col.label(text=f"Time {coll.get(KEY_TIME, 0.0):g}, {len(coll.amr.levels)} levels")
+        time, levels = coll.get(KEY_TIME, 0.0), len(coll.amr.levels)
+        col.label(text=iface_("Time {:g}, {} levels").format(time, levels), translate=False)
         layout.prop(coll.amr, "root")
         layout.operator("amr.frame_camera", icon="CAMERA_DATA")
 
@@ -57,7 +59,8 @@ class VIEW3D_PT_amr_transfer(_AMRPanel, bpy.types.Panel):
         row = layout.row(align=True)
         if s.range_auto:  # shown until the first render reads the field
             row.label(text="Range from the data on render", icon="INFO")
-        row.operator("amr.reset_range", text="" if not s.range_auto else "Now", icon="FILE_REFRESH")
+        text = iface_("Now") if s.range_auto else ""
+        row.operator("amr.reset_range", text=text, translate=False, icon="FILE_REFRESH")
         layout.prop(s, "value_scale", expand=True)
         layout.prop(s, "density")
         layout.prop(s.look, "colormap")
@@ -80,7 +83,7 @@ class VIEW3D_PT_amr_levels(_AMRPanel, bpy.types.Panel):
             row = col.row(align=True)
             icon = "HIDE_OFF" if level.show_boxes else "HIDE_ON"
             row.prop(level, "show_boxes", text="", icon=icon, emboss=False)
-            row.label(text=f"L{index}")
+            row.label(text=f"L{index}", translate=False)
             row.prop(level, "opacity", text="Opacity", slider=True)
             row.prop(level, "saturation", text="Sat.", slider=True)
 
@@ -116,6 +119,11 @@ class VIEW3D_PT_amr_render(_AMRPanel, bpy.types.Panel):
         layout.prop(look, "transparent")
         layout.prop(look, "legend")
         layout.prop(look, "legend_in_image")
+        layout.prop(look, "boxes_in_render")
+        if look.boxes_in_render:
+            row = layout.row(align=True)
+            row.prop(look, "box_line_width")
+            row.prop(look, "box_opacity")
         layout.operator("amr.render", icon="RENDER_STILL")
 
 

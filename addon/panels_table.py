@@ -5,6 +5,7 @@ and kept on the collection, so drawing never touches the data.
 """
 
 import bpy
+from bpy.app.translations import pgettext_iface as iface_
 
 from .panels import _AMRPanel
 
@@ -28,7 +29,7 @@ def table_text(coll: bpy.types.Collection) -> list[tuple[str, ...]]:
     table = coll.get(KEY_TABLE)
     if table is None:
         return []
-    rows = [("Level", "Boxes", "Cells", "dx", "Ratio", "Covers")]
+    rows = [tuple(iface_(h) for h in ("Level", "Boxes", "Cells", "dx", "Ratio", "Covers"))]
     for lev in range(len(table["boxes"])):
         rows.append(
             (

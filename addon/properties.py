@@ -55,7 +55,11 @@ class AMRLevelSettings(bpy.types.PropertyGroup):
         default=True,
         update=_show_boxes_update,
     )
-    collection: PointerProperty(type=bpy.types.Collection, name="Collection")
+    collection: PointerProperty(
+        type=bpy.types.Collection,
+        name="Collection",
+        description="The collection holding this level's grid boxes",
+    )
 
 
 def _field_update(self: "AMRDatasetSettings", _context: bpy.types.Context) -> None:
@@ -100,7 +104,12 @@ def _field_search(
 class AMRDatasetSettings(bpy.types.PropertyGroup):
     """Render settings of one imported dataset, stored on its collection."""
 
-    is_dataset: BoolProperty(default=False, options={"HIDDEN"})
+    is_dataset: BoolProperty(
+        name="Is Dataset",
+        description="This collection is an imported AMR dataset",
+        default=False,
+        options={"HIDDEN"},
+    )
     field: StringProperty(
         name="Field",
         description="Field to render (the file's fields; another one reloads the data "
@@ -109,10 +118,31 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
         update=_field_update,
     )
     # Defaults still to be taken from the data (amrstitch.defaults) on the next render.
-    field_auto: BoolProperty(default=False, options={"HIDDEN"})
-    range_auto: BoolProperty(default=False, options={"HIDDEN"})
-    scale_auto: BoolProperty(default=False, options={"HIDDEN"})
-    domain_size: FloatProperty(default=0.0, options={"HIDDEN"})  # longest side, data units
+    field_auto: BoolProperty(
+        name="Automatic Field",
+        description="The field was chosen from the data and is checked on the first render",
+        default=False,
+        options={"HIDDEN"},
+    )
+    range_auto: BoolProperty(
+        name="Automatic Range",
+        description="The value range is taken from the data on the next render",
+        default=False,
+        options={"HIDDEN"},
+    )
+    scale_auto: BoolProperty(
+        name="Automatic Scale",
+        description="Linear or log scale is chosen from the data on the next render",
+        default=False,
+        options={"HIDDEN"},
+    )
+    domain_size: FloatProperty(
+        name="Domain Size",
+        description="Mean chord of the domain (4 V / S) in data units: the length density "
+        "refers to",
+        default=0.0,
+        options={"HIDDEN"},
+    )
     max_level: IntProperty(
         name="Max Level",
         description="Finest level to load and render (-1: all)",
@@ -142,8 +172,12 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
         set=_number_text("value_max")[1],
         options={"SKIP_SAVE"},
     )
-    data_min: FloatProperty(options={"HIDDEN"})
-    data_max: FloatProperty(options={"HIDDEN"}, default=1.0)
+    data_min: FloatProperty(
+        name="Data Min", description="Smallest value of the field", options={"HIDDEN"}
+    )
+    data_max: FloatProperty(
+        name="Data Max", description="Largest value of the field", options={"HIDDEN"}, default=1.0
+    )
     value_scale: EnumProperty(
         name="Scale",
         items=(
@@ -166,8 +200,14 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
         min=0.0,
         soft_max=100.0,
     )
-    levels: CollectionProperty(type=AMRLevelSettings)
-    look: PointerProperty(type=look.AMRLookSettings)
+    levels: CollectionProperty(
+        type=AMRLevelSettings, name="Levels", description="Per-level settings, coarsest first"
+    )
+    look: PointerProperty(
+        type=look.AMRLookSettings,
+        name="Look",
+        description="Colour map, style, background, legend and box overlay",
+    )
     samples_per_cell: IntProperty(
         name="Samples per Cell",
         # 4 with the exact mapping: the knee of the measured trade (bench/TRADEOFF.md).

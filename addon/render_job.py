@@ -77,6 +77,7 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
             "png_background": look.png_background(coll),
             "tf_unit": look.transfer_unit(coll),
             "legend": look.legend_request(coll),
+            "boxes": look.boxes_request(coll),
         },
     )
 

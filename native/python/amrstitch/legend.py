@@ -132,6 +132,8 @@ def colour_bar(
     top = pad + 2 * glyph_h + 3 * gap + glyph_h // 2
     bottom = height - pad - level_h - 2 * gap - glyph_h - glyph_h // 2 - 1
     if bottom - top < 8:
+        if levels:  # a short image: the bar matters more than the swatches
+            return colour_bar(field_name, vmin, vmax, scale, rgba, height, 0, level_colours, u)
         raise ValueError(f"a legend {height} px tall has no room for the bar")
     title_w = max(bitmap_font.text_size(t, u)[0] for t in (title, *ends))
     width = max(pad + bar_w + strip_w + tick_w + gap + label_w + pad, 2 * pad + title_w)

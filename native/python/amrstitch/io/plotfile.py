@@ -101,6 +101,48 @@ def _parse_box(lines: Lines, text: str, what: str) -> tuple[list[int], list[int]
     return v[0:3], v[3:6]
 
 
+def _parse_boxes_fast(lines: Lines, n: int) -> np.ndarray | None:
+    """The next n box lines as (n, 2, 3), all at once (20,000 boxes in milliseconds);
+    None, with the cursor unmoved, when any line is not a plain cell-centred box."""
+    block = lines.lines[lines.pos : lines.pos + n]
+    text = "\n".join(block)
+    if text.count("((") != n or text.count("))") != n or text.count("(") != 4 * n:
+        return None
+    tokens = text.translate(_BOX_PUNCT).split()
+    if not "".join(tokens).replace("-", "").isdigit():
+        return None
+    try:
+        vals = np.array(list(map(int, tokens)), dtype=np.int64)
+    except (ValueError, OverflowError):
+        return None
+    if vals.size != 9 * n:
+        return None
+    vals = vals.reshape(n, 9)
+    if np.any(vals[:, 6:9]):
+        return None
+    lines.pos += n
+    return vals[:, :6].reshape(n, 2, 3)
+
+
+_BOX_PUNCT = str.maketrans("(),", "   ")
+
+
+def _fab_lines_fast(lines: Lines, n: int) -> tuple[list[str], list[int]]:
+    """The next n 'FabOnDisk: <file> <offset>' lines at once; ([], []) with the cursor
+    unmoved when any line is not exactly that (plain file name, decimal offset)."""
+    tokens = " ".join(lines.lines[lines.pos : lines.pos + n]).split()
+    if len(tokens) != 3 * n or set(tokens[0::3]) != {"FabOnDisk:"}:
+        return [], []
+    files, offsets = tokens[1::3], tokens[2::3]
+    names = set(files)
+    if any("/" in f or "\\" in f or f in (".", "..") for f in names):
+        return [], []
+    if not "".join(offsets).isdigit():
+        return [], []
+    lines.pos += n
+    return files, [int(o) for o in offsets]
+
+
 def _parse_ratios(lines: Lines, need: int) -> list[int]:
     line = lines.next("refinement ratios")
     groups = re.findall(r"\(([^)]*)\)", line)
@@ -223,7 +265,9 @@ def read_cell_h(path: Path, level: int, nfields: int) -> PlotfileLevel:
     n = int(m.group(1))
     if not 1 <= n <= MAX_BOXES or lines.pos + n > len(lines.lines):
         raise fail(path, f"level {level}: claims {n} boxes, the file cannot hold them")
-    boxes = [_parse_box(lines, lines.next("box"), f"box {i}") for i in range(n)]
+    boxes = _parse_boxes_fast(lines, n)
+    if boxes is None:  # something is off: the line-by-line parse names the bad box
+        boxes = [_parse_box(lines, lines.next("box"), f"box {i}") for i in range(n)]
     if lines.next("')' after the boxes").strip() != ")":
         raise lines.error("expected ')' after the boxes")
     nfab = lines.int("number of FABs", 0, MAX_BOXES)
@@ -231,8 +275,8 @@ def read_cell_h(path: Path, level: int, nfields: int) -> PlotfileLevel:
         raise lines.error(f"{nfab} FabOnDisk entries for {n} boxes")
     if lines.pos + n > len(lines.lines):
         raise fail(path, f"ends early: {n} FabOnDisk lines claimed")
-    files, offsets = [], []
-    for i in range(n):
+    files, offsets = _fab_lines_fast(lines, n)
+    for i in range(n if not files else 0):  # line by line only to name a bad line
         parts = lines.next("FabOnDisk").split()
         if len(parts) != 3 or parts[0] != "FabOnDisk:" or not parts[2].isdigit():
             raise lines.error(f"box {i}: expected 'FabOnDisk: <file> <offset>', found {parts}")
