@@ -62,6 +62,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--transparent", action="store_true", help="PNG with alpha")
     p.add_argument("--legend", action="store_true", help="write a colour bar beside the render")
     p.add_argument(
+        "--boxes",
+        type=float,
+        nargs="?",
+        const=1.0,
+        default=None,
+        metavar="WIDTH",
+        help="draw the grid boxes into the images, lines WIDTH pixels wide (1)",
+    )
+    p.add_argument(
         "--legend-in-image", action="store_true", help="composite the colour bar into the final PNG"
     )
     p.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
@@ -94,6 +103,8 @@ def _apply(args: argparse.Namespace, scene: bpy.types.Scene) -> None:
     look.transparent = look.transparent or args.transparent
     look.legend = look.legend or args.legend
     look.legend_in_image = look.legend_in_image or args.legend_in_image
+    if args.boxes:
+        look.boxes_in_render, look.box_line_width = True, args.boxes
     for name in ("samples_per_cell", "mapping", "order"):
         value = getattr(args, name)
         if value is not None:

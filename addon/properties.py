@@ -180,6 +180,8 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
     )
     value_scale: EnumProperty(
         name="Scale",
+        description="How values map onto the ramp (default: log when the field is positive "
+        "over more than three decades)",
         items=(
             ("LINEAR", "Linear", "Map values linearly onto the ramp"),
             ("LOG", "Log", "Map log10 of values onto the ramp (values must be positive)"),

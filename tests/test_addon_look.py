@@ -56,6 +56,9 @@ s.look.legend = s.look.legend_in_image = False
 s.look.transparent = True
 files = ops_render.render_to_files(scene, ARGS["tmp"] + "/transparent")
 RESULT["transparent"] = [f for f in files if "_pass" not in os.path.basename(f)]
+img = bpy.data.images[coll.name]
+RESULT["image_cm"] = [img.use_view_as_render, img.colorspace_settings.is_data,
+                      img.colorspace_settings.name, img.is_float]
 """
 
 
@@ -188,3 +191,11 @@ def test_box_overlay_corners_land_where_blender_projects_them(tmp_path):
     lines = image[..., 3] > 0
     assert 0.005 < lines.mean() < 0.5
     assert not lines[0, 0] and not lines[-1, -1]
+
+
+def test_viewport_image_and_png_share_colour_management(presets):
+    # The Image Editor shows a non-render float image through the display's sRGB
+    # transform only (no scene view transform such as AgX): what the PNG encodes.
+    view_as_render, is_data, name, is_float = presets["image_cm"]
+    assert not view_as_render and not is_data and is_float
+    assert "linear" in name.lower()

@@ -4,14 +4,15 @@ from blender_harness import run_in_blender
 
 SCRIPT = """
 missing = []
-groups = [bpy.types.AMRDatasetSettings, bpy.types.AMRLevelSettings,
-          bpy.types.AMRSceneSettings, bpy.types.AMRLookSettings]
+ds = bpy.types.Collection.bl_rna.properties["amr"].fixed_type
+groups = [ds, ds.properties["levels"].fixed_type, ds.properties["look"].fixed_type,
+          bpy.types.Scene.bl_rna.properties["amr"].fixed_type]
 ops = [bpy.ops.import_scene.amr_hierarchy, bpy.ops.amr.render, bpy.ops.amr.reset_range,
        bpy.ops.amr.frame_camera]
 for cls in groups:
-    for p in cls.bl_rna.properties:
+    for p in cls.properties:
         if p.identifier not in ("rna_type", "name") and not p.description.strip():
-            missing.append(f"{cls.__name__}.{p.identifier}")
+            missing.append(f"{cls.identifier}.{p.identifier}")
 for op in ops:
     rna = op.get_rna_type()
     if not rna.description.strip():

@@ -168,3 +168,19 @@ def test_cli_defaults_look_the_same_at_any_scale(tmp_path):
         images.append(_read(out / f"{path.stem}_npz.exr"))
     assert images[0][..., 3].max() > 0.1
     np.testing.assert_allclose(images[0], images[1], atol=2e-4)
+
+
+def test_cli_options_legend_boxes_colormap_contours(tmp_path):
+    out = tmp_path / "out"
+    args = ["render", str(SHARED[1]), "--out", str(out), "--size", "320", "180", "--max-level",
+            "1", "--colormap", "magma", "--contours", "4", "--legend", "--legend-in-image",
+            "--boxes", "2", "--transparent"]  # fmt: skip
+    assert cli.main(args) == 0
+    legend_png = _read(out / "fort_q0000_legend.png")
+    assert legend_png.shape[0] == 180 and legend_png.shape[1] < 100
+    final, last = _read(out / "fort_q0000.exr"), _read(out / "fort_q0000_pass1.exr")
+    changed = np.any(final != last, axis=-1)  # the legend went into the final image only
+    assert changed.any() and np.flatnonzero(changed.any(axis=0)).min() >= 320 - 100
+    # Box lines: opaque-ish pixels in the level colours.
+    lines = last[..., 3] > 0.79
+    assert lines.mean() > 0.005

@@ -193,6 +193,15 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="composite the colour bar into the final image's PNG",
     )
+    r.add_argument(
+        "--boxes",
+        type=float,
+        nargs="?",
+        const=1.0,
+        default=None,
+        metavar="WIDTH",
+        help="draw the grid boxes into the images, lines WIDTH pixels wide (1)",
+    )
     r.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
     r.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
     r.add_argument("--samples-per-cell", type=int, default=4)  # bench/TRADEOFF.md
@@ -302,25 +311,36 @@ def render_command(args: argparse.Namespace) -> int:
             check_watertight=args.check_watertight,
         )
     ):
-        for path in write_pass(rendered.image, f"{stem}_pass{index}", background):
+        image = rendered.image
+        if args.boxes:
+            from . import overlay
+
+            edges = [(lev, overlay.box_edges(h, lev)) for lev in rendered.levels]
+            image = overlay.draw_boxes(image, cam, edges, args.boxes, 0.8)
+        for path in write_pass(image, f"{stem}_pass{index}", background):
             print(f"amrstitch: wrote {path}")
         if args.check_watertight:
             unchained = rendered.stats["unchained_pixels"]
             print(f"amrstitch: pass {index} levels {list(rendered.levels)}: "
                   f"unchained pixels {unchained}")  # fmt: skip
             cracked = cracked or unchained > 0
-        last = rendered
+        last = image
     if last is not None:
-        final = last.image
+        final = last
         if args.legend or args.legend_in_image:
             from . import legend
 
-            bar = legend.colour_bar(h.field, vmin, vmax, scale, ramp, height, levels=n)
-            if args.legend:
-                write_legend(bar, f"{stem}_legend.png")
+            def bar(rows: int) -> legend.Legend:
+                return legend.colour_bar(h.field, vmin, vmax, scale, ramp, rows, levels=n)
+
+            if args.legend:  # readable even beside a thumbnail
+                write_legend(bar(max(height, 160)), f"{stem}_legend.png")
                 print(f"amrstitch: wrote {stem}_legend.png")
             if args.legend_in_image:
-                final = legend.composite(final, bar)
+                try:
+                    final = legend.composite(final, bar(height))
+                except ValueError as exc:  # no room for a bar in so small an image
+                    print(f"amrstitch: no legend in the image: {exc}")
         for path in write_pass(final, stem, background):
             print(f"amrstitch: wrote {path}")
     if cracked:
