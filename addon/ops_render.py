@@ -9,7 +9,7 @@ from bpy.props import StringProperty
 
 from amrstitch.cli import file_stem, write_pass
 
-from . import render_job
+from . import look, render_job
 from .path_props import BLEND_RELATIVE
 from .worker import RenderWorker
 
@@ -44,19 +44,23 @@ def render_to_files(
     snap = render_job.snapshot(scene)
     os.makedirs(output_dir, exist_ok=True)
     stem = os.path.join(output_dir, file_stem(snap.name))
+    background = snap.extra.get("png_background")  # None: a PNG with alpha
     written: list[str] = []
     last = None
     for index, rendered in enumerate(render_job.passes(snap, control)):
         if control.cancelled:
             break  # cancelled: write nothing more
-        written += write_pass(rendered.image, f"{stem}_pass{index}")
+        image = look.draw_boxes(snap.extra.get("boxes"), snap, rendered.image, rendered.levels)
+        written += write_pass(image, f"{stem}_pass{index}", background)
         last = rendered
+        last_image = image
         if on_pass is not None:
             on_pass(index, rendered)
     if last is not None:
         show_pass(snap.name, last.image)
         if not control.cancelled:
-            written += write_pass(last.image, stem)
+            final, legend_files = look.legend_outputs(snap.extra.get("legend"), last_image, stem)
+            written += write_pass(final, stem, background) + legend_files
     return written
 
 
@@ -69,7 +73,7 @@ def render_blocked(scene: bpy.types.Scene | None, running: bool) -> str:
     if render_job.active_dataset(scene) is None:
         return "No AMR dataset in the scene (File > Import > AMR Hierarchy)"
     if scene.camera is None:
-        return "The scene has no camera (add one and make it the scene camera)"
+        return "The scene has no camera (AMR > Frame Camera makes one)"
     return ""
 
 

@@ -19,6 +19,7 @@ class Layout:
     def row(self, **kw): return Layout()
     def column(self, **kw): return Layout()
     def box(self): return Layout()
+    def grid_flow(self, **kw): return Layout()
     def separator(self, **kw): pass
     def label(self, text="", **kw):
         self._icon(kw); calls.append(("label", text))
@@ -67,16 +68,19 @@ def test_panels_draw_with_valid_properties_operators_and_icons():
     r = run_in_blender(SCRIPT, args={"path": str(FRAME0)})
     assert r["problems"] == []
     assert r["before"] == ["VIEW3D_PT_amr_dataset"]  # only the import button then
-    assert len(r["after"]) == 6  # dataset, transfer, levels, quality, render, series
+    assert len(r["after"]) == 7  # dataset, transfer, levels, quality, render, series, table
     assert len(r["engine_FRAMES"]) == 8  # and the engine's two in Properties > Render
     drawn = {tuple(c) for c in r["calls"]}
-    for prop in ("dataset", "field", "value_min", "value_max", "value_scale", "density",
+    for prop in ("dataset", "field", "value_min_text", "value_max_text", "value_scale", "density",
+                 "colormap", "style", "background", "transparent", "legend",
                  "opacity", "saturation", "show_boxes", "samples_per_cell", "mapping",
                  "order", "output_dir", "film_transparent", "frame_start", "frames_per_step",
                  "mapping", "time_start", "time_per_frame"):  # fmt: skip
         assert ("prop", prop) in drawn, prop
     assert ("ramp", "color_ramp") in drawn
     assert ("operator", "amr.render") in drawn and ("operator", "amr.reset_range") in drawn
-    for op in ("amr.reload", "amr.relocate", "amr.series_frame_range"):
+    for op in ("amr.reload", "amr.relocate", "amr.series_frame_range", "amr.frame_camera"):
         assert ("operator", op) in drawn, op
+    # The level table: a header and one row per level (frame 0: 3 levels, 1/3/6 boxes).
+    assert ("label", "Boxes") in drawn and ("label", "L2") in drawn and ("label", "6") in drawn
     assert "menu_import" in r["import_menu"] and "menu_render" in r["render_menu"]
