@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import importlib.util
 import os
+from collections.abc import Sequence
 
 import bpy
 import numpy as np
@@ -35,10 +36,14 @@ def missing_formats() -> list[str]:
     return [] if getattr(bpy.app.build_options, "openexr", True) else ["EXR"]
 
 
-def write_pass(image: np.ndarray, stem: str) -> list[str]:
-    """Write `stem`.exr and `stem`.png (as many as this Blender can); return the paths."""
+def write_pass(
+    image: np.ndarray, stem: str, background: Sequence[float] | None = None
+) -> list[str]:
+    """Write `stem`.exr and `stem`.png (as many as this Blender can); return the paths.
+
+    The same files as `amrstitch.cli.write_pass` (the PNG over `background` if given)."""
     if have_oiio():
-        return write_pass_oiio(image, stem)
+        return write_pass_oiio(image, stem, background)
     global _told
     missing = missing_formats()
     if not _told:
@@ -49,7 +54,7 @@ def write_pass(image: np.ndarray, stem: str) -> list[str]:
     written = []
     if "EXR" not in missing:
         written.append(_save(image, f"{stem}.exr", "OPEN_EXR", float_buffer=True))
-    preview = preview_rgba8(image).astype(np.float32) / 255.0
+    preview = preview_rgba8(image, background).astype(np.float32) / 255.0
     written.append(_save(preview, f"{stem}.png", "PNG", float_buffer=False))
     return written
 

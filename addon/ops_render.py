@@ -9,8 +9,9 @@ from bpy.props import StringProperty
 
 from amrstitch.cli import file_stem
 
-from . import render_job
+from . import look, render_job
 from .image_files import write_pass  # OpenImageIO when importable, else Blender's API
+from .path_props import BLEND_RELATIVE
 from .worker import RenderWorker
 
 
@@ -44,20 +45,37 @@ def render_to_files(
     snap = render_job.snapshot(scene)
     os.makedirs(output_dir, exist_ok=True)
     stem = os.path.join(output_dir, file_stem(snap.name))
+    background = snap.extra.get("png_background")  # None: a PNG with alpha
     written: list[str] = []
     last = None
     for index, rendered in enumerate(render_job.passes(snap, control)):
         if control.cancelled:
             break  # cancelled: write nothing more
-        written += write_pass(rendered.image, f"{stem}_pass{index}")
+        image = look.draw_boxes(snap.extra.get("boxes"), snap, rendered.image, rendered.levels)
+        written += write_pass(image, f"{stem}_pass{index}", background)
         last = rendered
+        last_image = image
         if on_pass is not None:
             on_pass(index, rendered)
     if last is not None:
         show_pass(snap.name, last.image)
         if not control.cancelled:
-            written += write_pass(last.image, stem)
+            final, legend_files = look.legend_outputs(snap.extra.get("legend"), last_image, stem)
+            written += write_pass(final, stem, background) + legend_files
     return written
+
+
+def render_blocked(scene: bpy.types.Scene | None, running: bool) -> str:
+    """Why Render AMR cannot run now ('' if it can): shown on the greyed-out entry."""
+    if running:
+        return "An AMR render is running (Esc cancels it)"
+    if scene is None:
+        return "No scene"
+    if render_job.active_dataset(scene) is None:
+        return "No AMR dataset in the scene (File > Import > AMR Hierarchy)"
+    if scene.camera is None:
+        return "The scene has no camera (AMR > Frame Camera makes one)"
+    return ""
 
 
 def _image_editors(context: bpy.types.Context) -> list[bpy.types.Area]:
@@ -94,6 +112,7 @@ class AMR_OT_render(bpy.types.Operator):
         name="Output Folder",
         description="Where background renders write the passes (default: the scene's)",
         subtype="DIR_PATH",
+        options=BLEND_RELATIVE,
     )
 
     _running = False  # one interactive render at a time
@@ -101,12 +120,10 @@ class AMR_OT_render(bpy.types.Operator):
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
         scene = context.scene
-        return (
-            not cls._running
-            and scene is not None
-            and scene.camera is not None
-            and render_job.active_dataset(scene) is not None
-        )
+        why = render_blocked(scene, cls._running)
+        if why:
+            cls.poll_message_set(why)
+        return not why
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         if bpy.app.background or context.window is None:
@@ -172,11 +189,21 @@ class AMR_OT_render(bpy.types.Operator):
         context.window_manager.progress_update(worker.progress)
         return self._finish(context) if worker.finished else {"RUNNING_MODAL"}
 
-    def _finish(self, context: bpy.types.Context) -> set[str]:
-        wm = context.window_manager
-        wm.event_timer_remove(self._timer)
-        wm.progress_end()
+    def cancel(self, context: bpy.types.Context) -> None:
+        """Blender drops the modal operator (file loaded, window closed): stop the core
+        and release the timer, so the operator never stays greyed out."""
+        self._worker.cancel()
+        self._stop(context)
+
+    def _stop(self, context: bpy.types.Context) -> None:
+        if getattr(self, "_timer", None) is not None:
+            context.window_manager.event_timer_remove(self._timer)
+            self._timer = None
+            context.window_manager.progress_end()
         AMR_OT_render._running = False
+
+    def _finish(self, context: bpy.types.Context) -> set[str]:
+        self._stop(context)
         worker = self._worker
         if worker.error is not None:
             self.report({"ERROR"}, worker.error)
