@@ -103,6 +103,8 @@ def build_one(target: Target, py: str, tmp: Path) -> Path:
             )
     args = [f"-Ccmake.define.{k}={v}" for k, v in defines.items()]
     args.append(f"-Cbuild-dir={ROOT / 'build' / 'native' / f'{target.platform}-cp{py}'}")
+    tmp = tmp / f"{target.platform}-cp{py}"  # one folder per build: builds may run side by side
+    tmp.mkdir(parents=True, exist_ok=True)
     for old in tmp.glob("*.whl"):
         old.unlink()
     subprocess.run(

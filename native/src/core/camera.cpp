@@ -8,6 +8,9 @@
 namespace amrstitch {
 namespace {
 
+// M_PI is POSIX, not C++17: MSVC and MinGW lack it without _USE_MATH_DEFINES.
+constexpr double kPi = 3.14159265358979323846;
+
 Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 Vec3 cross(const Vec3& a, const Vec3& b) {
@@ -90,7 +93,7 @@ Camera Camera::look_at(const Vec3& eye, const Vec3& target, const Vec3& up, doub
     c.width_ = width;
     c.height_ = height;
     look_at_frame(eye, target, up, c.w2c_, c.c2w_);
-    const double t = std::tan(fov_y_deg * M_PI / 360.0);
+    const double t = std::tan(fov_y_deg * kPi / 360.0);
     const double aspect = static_cast<double>(width) / height;
     // The matrix's own near/far (1, 2) only matter for depth; rays are not clipped.
     const double n = 1.0, f = 2.0;
