@@ -101,6 +101,11 @@ def build_one(target: Target, py: str, tmp: Path) -> Path:
             defines["Python_LIBRARY"] = str(
                 cross_python.import_library(py, stage, linux_module(py), zig_toolchain.zig())
             )
+            # FindPython without an interpreter adds the host's -ldl -lm; MinGW has neither
+            # (they live in its C runtime), so empty archives satisfy the linker.
+            stubs = cross_python.empty_libraries(stage / "stubs", ["dl", "m"], zig_toolchain.zig())
+            for kind in ("MODULE", "SHARED"):
+                defines[f"CMAKE_{kind}_LINKER_FLAGS"] = f"-s -L{stubs}"
     args = [f"-Ccmake.define.{k}={v}" for k, v in defines.items()]
     args.append(f"-Cbuild-dir={ROOT / 'build' / 'native' / f'{target.platform}-cp{py}'}")
     tmp = tmp / f"{target.platform}-cp{py}"  # one folder per build: builds may run side by side

@@ -75,3 +75,13 @@ def import_library(py: str, stage: Path, linux_module: Path, zig: Path) -> Path:
         [zig, "dlltool", "-m", "i386:x86-64", "-d", definition, "-D", dll, "-l", lib], check=True
     )
     return lib
+
+
+def empty_libraries(folder: Path, names: list[str], zig: Path) -> Path:
+    """Empty static archives lib<name>.a in folder (for -l flags with nothing behind them)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for name in names:
+        lib = folder / f"lib{name}.a"
+        if not lib.exists():
+            subprocess.run([zig, "ar", "rc", lib], check=True)
+    return folder

@@ -58,12 +58,9 @@ def write(folder: Path, target: _Target) -> Path:
         # No LTO: Zig would build a second libc++ for it (minutes per target) and the hot
         # loops live within single files anyway.
         "set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)",
+        'set(CMAKE_SHARED_LINKER_FLAGS_INIT "-s")',
+        'set(CMAKE_MODULE_LINKER_FLAGS_INIT "-s")',
     ]
-    if target.system != "Darwin":  # Zig 0.17's Mach-O linker crashes on -s for a bundle
-        lines += [
-            'set(CMAKE_SHARED_LINKER_FLAGS_INIT "-s")',
-            'set(CMAKE_MODULE_LINKER_FLAGS_INIT "-s")',
-        ]
     if target.platform != _host():
         lines[1:1] = [
             f"set(CMAKE_SYSTEM_NAME {target.system})",
