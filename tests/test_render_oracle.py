@@ -1,0 +1,265 @@
+"""The renderer against an independent reference integrator (tests/oracle.py).
+
+Every render path is compared with the oracle, which ray-marches the interpolant
+(``Mesh.sample``, or an analytic field) with fine midpoint steps and composites front to
+back in NumPy. Tolerances: see tests/oracle_cases.py (4x the oracle's Richardson error
+estimate, plus a stated allowance for today's triangle-split faces and for the linear
+mapping, plus float32 rounding).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import oracle
+import pytest
+from oracle_cases import FLOAT32, View, compare, hierarchy, mesh
+from test_camera import blender_like_projection
+
+import amrstitch
+
+from amr_cases import CASES, case, dual_domain, linear_field
+
+# Today's allowance for triangle-split faces per layout (measured max x ~1.5, see
+# oracle_cases.py); tighten when exact bilinear faces land (issue 12 item 1).
+FACES = {
+    "lshape_r2": 3e-5,
+    "lshape_r3": 1.7e-4,
+    "lshape_r4": 2e-4,
+    "mixed_2_4": 5e-5,
+    "touching": 5e-5,
+    "boundary": 5e-5,
+    "deep": 5e-5,
+}
+LINEAR = 1.5e-3  # mapping="linear" in stitch cells (measured at most 9.8e-4)
+PASSES = 1.8e-4  # mixed_2_4's progressive passes and level weights (measured 1.2e-4)
+
+
+# --- the oracle itself ------------------------------------------------------------------
+
+
+def _cameras():
+    args = ((3, -4, 5), (0.5, 0.25, 0), (0, 0, 1))
+    w2c = np.eye(4)
+    w2c[2, 3] = -10.0
+    return {
+        "perspective": amrstitch.Camera.look_at(*args, 40.0, 9, 7),
+        "orthographic": amrstitch.Camera.orthographic(*args, 3.0, 9, 7),
+        "blender-shift": amrstitch.Camera.from_matrices(
+            w2c, blender_like_projection(2.0, 15.0, 0.1), 9, 6
+        ),
+        "blender-ortho": amrstitch.Camera.from_matrices(
+            w2c, blender_like_projection(1.0, 20.0, 0.1, 6.0), 9, 6
+        ),
+    }
+
+
+@pytest.mark.parametrize("name", list(_cameras()))
+def test_oracle_rays_are_the_cameras_rays(name):
+    # The oracle derives rays from the matrices alone; the camera's own rays and its
+    # projection (checked against Blender's convention in test_camera.py) must agree.
+    cam = _cameras()[name]
+    rays = oracle.camera_rays(cam)
+    for py in range(cam.height):
+        for px in range(cam.width):
+            o, d, tmin, tmax = (np.asarray(v, float) for v in cam.ray(px, py))
+            np.testing.assert_allclose(rays.direction[py, px], d, atol=1e-12)
+            start = rays.origin[py, px] + rays.tmin[py, px] * rays.direction[py, px]
+            np.testing.assert_allclose(start, o + tmin * d, atol=1e-12)
+            assert np.isinf(tmax) == np.isinf(rays.tmax[py, px])
+            if not np.isinf(tmax):
+                assert abs(tmax - rays.tmax[py, px]) < 1e-9
+            p = rays.origin[py, px] + (rays.tmin[py, px] + 1.0) * rays.direction[py, px]
+            np.testing.assert_allclose(cam.project(p)[0], [px + 0.5, py + 0.5], atol=1e-9)
+
+
+def test_oracle_table_follows_the_documented_semantics():
+    tf = amrstitch.TransferFunction(
+        [[1, 0, 0, 0.0], [0, 1, 0, 0.5], [0, 0, 1, 1.0]], 1.0, 3.0, unit=0.5
+    )
+    t = oracle.Table(tf)
+    out = t(np.array([0.0, 1.0, 1.5, 2.0, 3.0, 9.0, np.nan]))
+    expect = [
+        [1, 0, 0, 0],  # clamped below
+        [1, 0, 0, 0],
+        [0.5, 0.5, 0, 0.25],  # halfway between entries 0 and 1
+        [0, 1, 0, 0.5],
+        [0, 0, 1, 1],
+        [0, 0, 1, 1],  # clamped above
+        [0, 0, 0, 0],  # NaN: transparent
+    ]
+    np.testing.assert_allclose(out, expect, atol=1e-15)
+    log = oracle.Table(amrstitch.TransferFunction([[1, 1, 1, 0], [1, 1, 1, 1]], 1.0, 100.0, "log"))
+    np.testing.assert_allclose(log(np.array([10.0, -1.0, 0.0]))[:, 3], [0.5, 0, 0], atol=1e-15)
+    # Level weights: opacity scaled and clamped at 1; HSV saturation scaled, hue and
+    # value kept: (1, 0.5, 0) has s = 1, v = 1; at half saturation it is (1, 0.75, 0.5).
+    np.testing.assert_allclose(t(np.array([2.0]), opacity=3.0)[0, 3], 1.0)
+    orange = oracle.Table(amrstitch.TransferFunction([[1, 0.5, 0, 0.2]] * 2, 0.0, 1.0))
+    np.testing.assert_allclose(orange(np.array([0.5]), saturation=0.5)[0], [1, 0.75, 0.5, 0.2])
+    # And the binding's own evaluation of the table (not used by the oracle) agrees.
+    rng = np.random.default_rng(0)
+    rgba = rng.uniform(0, 1.5, (6, 4))
+    rgba[:, 3] = rng.uniform(0, 1, 6)
+    for scale in ("linear", "log"):
+        tf = amrstitch.TransferFunction(rgba, 0.5, 3.0, scale=scale, unit=0.7)
+        v = np.concatenate([rng.uniform(-1, 4, 500), [np.nan, 0.0, 0.5, 3.0]])
+        for w in [(1, 1), (0.3, 1), (1, 0), (1, 2.5), (2, 0.4)]:
+            np.testing.assert_allclose(oracle.Table(tf)(v, *w), tf(v, *w), atol=1e-12)
+
+
+def test_oracle_level_map_follows_the_lattice_rule():
+    # mixed_2_4: level 1 over level-0 cells 3..12 x 3..11 x 3..10, level 2 (ratio 4 to
+    # level 1) over level-0 cells 5..8 x 5..9 x 5..7 (amr_cases.case_boxes).
+    lm = oracle.LevelMap(hierarchy("mixed_2_4"))
+    pts = np.array([[0.1, 0.1, 0.1], [0.45, 0.45, 0.45], [0.7, 0.75, 0.65], [1.2, 1.0, 0.9]])
+    assert lm(pts).tolist() == [0, 1, 2, 1]
+    # Just outside the coarse lattice cubes with a covered corner: still level 0.
+    assert lm(np.array([[0.24, 0.5, 0.5], [0.26, 0.5, 0.5]])).tolist() == [0, 1]
+
+
+def test_oracle_converges_at_second_order():
+    # Halving the step must cut the error about 4x (midpoint rule, O(dt^2)): compare
+    # three steps on a smooth analytic field with an exact answer in closed form.
+    # Constant opacity and a colour linear in z along a ray parallel to z: E and T are
+    # known exactly (straight colour c(z), extinction tau per unit length).
+    lo, hi = np.zeros(3), np.ones(3)
+    cam = amrstitch.Camera.orthographic((0.5, 0.5, 3), (0.5, 0.5, 0), (0, 1, 0), 0.5, 2, 2)
+    tf = amrstitch.TransferFunction([[0, 0, 0, 0.6], [1, 1, 1, 0.6]], 0.0, 1.0)
+    scene = oracle.analytic_scene(lambda x, y, z: z, lo, hi)
+    tau = -np.log(0.4)
+    # Ray from z = 1 down to 0: s = 1 - z; E = int_0^1 (1 - s) tau exp(-tau s) ds.
+    exact = 1 - (1 - np.exp(-tau)) / tau
+    errs = [
+        abs(oracle.render(scene, cam, tf, step).image[0, 0, 0] - exact)
+        for step in (0.1, 0.05, 0.025)
+    ]
+    assert 3.5 < errs[0] / errs[1] < 4.5 and 3.5 < errs[1] / errs[2] < 4.5, errs
+    img = oracle.render(scene, cam, tf, 0.025)
+    assert abs(img.image[0, 0, 0] - exact) < 1.5 * img.error[0, 0, 0]
+    np.testing.assert_allclose(img.image[0, 0, 3], 1 - np.exp(-tau), atol=1e-12)
+
+
+# --- generated layouts: every cell shape, both mappings ---------------------------------
+
+
+@pytest.mark.parametrize("name", CASES)
+@pytest.mark.parametrize("mapping", ["exact", "linear"])
+def test_generated_layout_matches_oracle(name, mapping):
+    allowance = FACES[name] + (LINEAR if mapping == "linear" else 0.0)
+    v = View(name, mapping=mapping, allowance=allowance)
+    diff, tol, r = compare(v)
+    assert diff <= tol, (name, mapping, diff, tol)
+    # The paths this view exercised: regular regions and stitch cells always; dual blocks
+    # where boxes of one level touch (the L-shapes and "touching").
+    assert r.stats["regions"] > 0 and r.stats["explicit_cells"] > 0
+    if name.startswith("lshape") or name == "touching":
+        assert r.stats["dual_blocks"] > 0
+    counts = mesh(name).cell_counts()
+    assert min(counts["pyramid"], counts["prism"], counts["hexahedron"]) > 0
+    if name in ("lshape_r4", "mixed_2_4"):
+        assert counts["folded_cubes_split"] > 0  # folded splits at ratio 4
+
+
+def test_background_is_composited_behind_the_volume():
+    v = View("lshape_r2", background=(0.2, 0.3, 0.4, 1.0), allowance=FACES["lshape_r2"])
+    diff, tol, _ = compare(v)
+    assert diff <= tol, (diff, tol)
+
+
+# --- progressive passes and level transfer functions ------------------------------------
+
+
+@pytest.mark.parametrize(
+    "order, index", [("top-down", 0), ("top-down", 1), ("bottom-up", 0), ("bottom-up", 1)]
+)
+def test_each_progressive_pass_matches_oracle(order, index):
+    # mixed_2_4 has three levels; pass 2 of either order is the complete image (above).
+    # Bottom-up pass 1 differs by up to 1.2e-4 today: allowance PASSES (faces, as above).
+    v = View("mixed_2_4", order=order, pass_index=index, allowance=PASSES)
+    diff, tol, r = compare(v)
+    assert diff <= tol, (order, index, diff, tol)
+    assert r.levels == ((0,), (0, 1))[index] if order == "top-down" else ((2,), (1, 2))[index]
+
+
+@pytest.mark.parametrize("order, index", [("top-down", -1), ("bottom-up", 1)])
+def test_level_weights_match_oracle(order, index):
+    # Opacity weights above and below 1, saturation reduced and raised (clamped at 1).
+    # Opacity stays below 1 (0.6 * 1.6): a weighted alpha clamped at 1 is a jump of the
+    # integrand the oracle does not locate, which would make its rule O(dt) there.
+    v = View(
+        "mixed_2_4",
+        order=order,
+        pass_index=index,
+        level_opacity=(0.4, 1.6, 0.7),
+        level_saturation=(0.2, 1.0, 3.0),
+        allowance=PASSES,
+    )
+    diff, tol, _ = compare(v)
+    assert diff <= tol, (order, index, diff, tol)
+
+
+# --- the exact mapping: the inverse trilinear map, checked on a linear field ------------
+
+
+def _axis_view(name: str, axis: int, size: int = 32):
+    """Orthographic, nearly along `axis`: rays run close to the collapsed edges of the
+    stitch cells, where a poor inverse of the trilinear map shows most."""
+    h = case(name, field=linear_field)
+    lo, hi = dual_domain(h)
+    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    d = np.zeros(3)
+    d[axis], d[(axis + 1) % 3], d[(axis + 2) % 3] = 1.0, 0.01, 0.007
+    up = np.zeros(3)
+    up[(axis + 2) % 3] = 1.0
+    cam = amrstitch.Camera.orthographic(c + 3 * ext * d, c, up, 1.6, size, size)
+    vm = float(linear_field(*c))
+    tf = amrstitch.TransferFunction([[1, 0, 0, 0.3], [0, 0, 1, 0.6]], vm - 1, vm + 1, unit=ext / 8)
+    return h, (lo, hi), cam, tf
+
+
+# Triangle-split faces today (measured 6.7e-6, 3.4e-6 and 1.8e-6 on these views);
+# tighten when exact faces land. A 1-iteration Newton solve errs by 2e-5 to 5e-5 here.
+EXACT_FACES = 1e-5
+
+
+@pytest.mark.parametrize("name, axis", [("mixed_2_4", 0), ("mixed_2_4", 1), ("lshape_r3", 2)])
+def test_exact_mapping_reproduces_a_linear_field(name, axis):
+    # A field linear in x, y, z is reproduced exactly by the interpolant in every cell
+    # (DESIGN.md invariant 3), so the oracle evaluates it analytically inside the level-0
+    # dual box (these layouts do not touch the domain boundary): no Mesh.sample at all.
+    h, (lo, hi), cam, tf = _axis_view(name, axis)
+    ref = oracle.render(oracle.analytic_scene(linear_field, lo, hi), cam, tf, step=0.001)
+    img = amrstitch.render_image(
+        amrstitch.Mesh(h), cam, tf, samples_per_cell=64, mapping="exact"
+    ).image
+    tol = 4 * ref.error.max() + EXACT_FACES + FLOAT32
+    diff = np.abs(img - ref.image).max()
+    assert diff <= tol, (name, axis, diff, tol)
+
+
+# --- the shared real data ---------------------------------------------------------------
+
+FRAME3 = "amrclaw/euler_3d_radial_r22/fort.q0003"
+SHARED = [
+    # Stitch cells and dual blocks of a real AMRClaw run; fine boxes at the domain
+    # boundary (outer faces of the sliver are triangle-split today: allowance).
+    View(FRAME3, allowance=3e-4, note="amrclaw frame 3"),
+    View(FRAME3, scale="log", allowance=3e-4, note="log scale"),
+    View(FRAME3, order="bottom-up", pass_index=0, allowance=3e-4),
+    # Every level covers the whole domain: only dual hexahedra (regular regions and dual
+    # blocks), where both mappings are exact: no allowance.
+    View("amrex/plt2_F"),
+    View("amrex/plt2_F", mapping="linear"),
+    View("amrex/plt2_F", order="top-down", pass_index=1),
+    # (1.3, -1.7, 1.1) sends one ray of 24x24 through a corner of the mesh for 6e-5,
+    # less than an oracle step (oracle.py: such a sliver can be missed); look past it.
+    View("amrex/plt_eb_3d", direction=(1.3, -1.7, 1.2), allowance=3e-4),
+]
+
+
+@pytest.mark.parametrize(
+    "v", SHARED, ids=[f"{v.data}-{v.mapping}-{v.scale}-{v.order}{v.pass_index}" for v in SHARED]
+)
+def test_shared_data_matches_oracle(v):
+    diff, tol, r = compare(v)
+    assert diff <= tol, (v.data, diff, tol)
+    assert r.image[..., 3].max() > 0.05  # something is in view
