@@ -44,6 +44,20 @@ if not DATA.exists():
     DATA = Path("/work/shared/data")
 
 FLOAT32 = 2e-6
+# FACES allowance per generated layout (measured max times about 1.5; see the module
+# docstring). TIGHTEN all three constants when exact bilinear faces land.
+FACES = {
+    "lshape_r2": 3e-5,
+    "lshape_r3": 1.7e-4,
+    "lshape_r4": 2e-4,
+    "mixed_2_4": 5e-5,
+    "touching": 5e-5,
+    "boundary": 5e-5,
+    "deep": 5e-5,
+}
+LINEAR = 1.5e-3  # mapping="linear" in stitch cells (measured at most 9.8e-4)
+PASSES = 1.8e-4  # mixed_2_4's progressive passes and level weights (measured 1.2e-4)
+
 RAMP = [[1.0, 0.1, 0.0, 0.05], [0.2, 1.0, 0.1, 0.3], [0.0, 0.2, 1.0, 0.6]]
 
 
@@ -164,3 +178,22 @@ def compare(v: View) -> tuple[float, float, amrstitch.RenderPass]:
     r = rendered(v)
     diff = float(np.abs(r.image - reference(v).image).max())
     return diff, tolerance(v), r
+
+
+FRAME3 = "amrclaw/euler_3d_radial_r22/fort.q0003"
+
+# Golden images (tests/golden/*.exr, written by tests/golden/regenerate.py): a few
+# datasets, views, transfer functions and settings, each also compared with the oracle.
+GOLDEN = {
+    "amrclaw_frame3_log": View(FRAME3, scale="log", allowance=3e-4),
+    "plt_eb_3d": View("amrex/plt_eb_3d", direction=(1.3, -1.7, 1.2), allowance=3e-4),
+    "plt2_F_pass1": View("amrex/plt2_F", pass_index=1),
+    "mixed_2_4_weights": View(
+        "mixed_2_4",
+        level_opacity=(0.4, 1.6, 0.7),
+        level_saturation=(0.2, 1.0, 3.0),
+        allowance=PASSES,
+    ),
+    # Level 1 alone at ratio 4: 3.3e-4 in 4 of 576 pixels today (faces; tighten).
+    "lshape_r4_bottom_up": View("lshape_r4", order="bottom-up", pass_index=0, allowance=5e-4),
+}

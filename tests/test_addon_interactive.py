@@ -27,12 +27,13 @@ mod("dataset").clear_cache()  # loading and the mesh build run on the worker too
 
 def drive(cancel_after_first=False):
     worker = mod("worker").RenderWorker(mod("render_job").snapshot(scene)).start()
-    shown, gaps, progress = [], [], []
+    shown, gaps, progress, pass_seconds = [], [], [], []
     last = time.perf_counter()
     while not worker.finished:
         for rendered in worker.poll():
             mod("ops_render").show_pass(coll.name, rendered.image)  # main thread only
             shown.append(rendered.image.copy())
+            pass_seconds.append(rendered.stats["seconds"])
             if cancel_after_first:
                 worker.cancel()
         progress.append(worker.progress)
@@ -48,6 +49,7 @@ def drive(cancel_after_first=False):
         "passes": len(shown), "num_passes": worker.num_passes, "error": worker.error,
         "cancelled": worker.control.cancelled, "iterations": len(gaps),
         "max_gap": max(gaps), "total": sum(gaps),
+        "longest_pass": max(pass_seconds, default=0.0),
         "progress_sorted": progress == sorted(progress), "progress_end": progress[-1],
         "image_is_last_pass": bool(np.array_equal(pixels, shown[-1])) if shown else None,
         "last_pass_alpha": float(shown[-1][..., 3].max()) if shown else 0.0,
@@ -66,9 +68,13 @@ def test_worker_renders_on_a_thread_and_main_thread_stays_live():
     assert full["image_is_last_pass"] and full["last_pass_alpha"] > 0.05
     assert full["progress_sorted"] and full["progress_end"] == 1.0
     # The main loop kept running while the core loaded, built and rendered: many
-    # iterations, none held up for more than a fraction of a second.
+    # iterations, none held up for more than a fraction of a second. A core holding the
+    # GIL through a pass would stop the loop for that whole pass; so the bound is half
+    # the longest pass (wall time, which a loaded machine stretches as it stretches the
+    # loop's gaps), and never below 0.25 s: as sensitive as a fixed 0.25 s, without
+    # flaking when other jobs share the cores.
     assert full["iterations"] >= 5
-    assert full["max_gap"] < 0.25, full
+    assert full["max_gap"] < max(0.25, 0.5 * full["longest_pass"]), full
     # Cancelled after the first pass: no further pass shown, the image is that pass.
     assert cancel["error"] is None and cancel["cancelled"]
     assert 1 <= cancel["passes"] < cancel["num_passes"]

@@ -22,7 +22,9 @@ MAX_PEAK = 32 << 20  # bytes: far below any claimed size in the corpus
 def expect_error(path, patterns, load_path=None):
     target = load_path or path
     tracemalloc.start()
-    t0 = time.perf_counter()
+    # CPU seconds, not wall time: a loaded machine stretches wall time, not the work; a
+    # reader that spins on bad input still runs past the bound.
+    t0 = time.process_time()
     try:
         with pytest.raises(HierarchyError) as err:
             amrstitch.load(target)
@@ -30,7 +32,7 @@ def expect_error(path, patterns, load_path=None):
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
     msg = str(err.value)
-    assert time.perf_counter() - t0 < 10
+    assert time.process_time() - t0 < 10
     assert peak < MAX_PEAK, f"peak {peak} bytes for {msg}"
     for p in patterns:
         assert re.search(p, msg), f"{p!r} not in {msg!r}"

@@ -12,27 +12,12 @@ from __future__ import annotations
 import numpy as np
 import oracle
 import pytest
-from oracle_cases import FLOAT32, View, compare, hierarchy, mesh
+from oracle_cases import FACES, FLOAT32, LINEAR, PASSES, View, compare, hierarchy, mesh
 from test_camera import blender_like_projection
 
 import amrstitch
 
 from amr_cases import CASES, case, dual_domain, linear_field
-
-# Today's allowance for triangle-split faces per layout (measured max x ~1.5, see
-# oracle_cases.py); tighten when exact bilinear faces land (issue 12 item 1).
-FACES = {
-    "lshape_r2": 3e-5,
-    "lshape_r3": 1.7e-4,
-    "lshape_r4": 2e-4,
-    "mixed_2_4": 5e-5,
-    "touching": 5e-5,
-    "boundary": 5e-5,
-    "deep": 5e-5,
-}
-LINEAR = 1.5e-3  # mapping="linear" in stitch cells (measured at most 9.8e-4)
-PASSES = 1.8e-4  # mixed_2_4's progressive passes and level weights (measured 1.2e-4)
-
 
 # --- the oracle itself ------------------------------------------------------------------
 
