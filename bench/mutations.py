@@ -19,6 +19,7 @@ every test run, so they cannot rot silently.
 from __future__ import annotations
 
 import argparse
+import filecmp
 import os
 import shutil
 import subprocess
@@ -62,13 +63,9 @@ MUTATIONS = [
     ),
     Mutation(
         "back_to_front",
-        "renderer.cpp",
-        """            while (i < n && sc.segs[i].pixel == pix) {
-                const Segment& s = sc.segs[i++];
-                acc.merge(s.T, s.E);
-            }""",
-        """            while (i < n && sc.segs[i].pixel == pix) ++i;
-            for (size_t j = i; j-- > first;) acc.merge(sc.segs[j].T, sc.segs[j].E);""",
+        "composite.h",
+        "for (const Segment* s = b; s < e; ++s) acc.merge(s->T, s->E);",
+        "for (const Segment* s = e; s-- > b;) acc.merge(s->T, s->E);",
         "each pixel's segments composited back to front",
     ),
     # --- ray/cell geometry ---
@@ -96,14 +93,14 @@ MUTATIONS = [
     # --- box bounds, DDA ---
     Mutation(
         "region_box_short",
-        "renderer.cpp",
+        "segment_emit.cpp",
         "rbox = lattice_box(h, r.level, r.cubes.lo, plus1(r.cubes.hi));",
         "rbox = lattice_box(h, r.level, r.cubes.lo, r.cubes.hi);",
         "off by one: a regular region's lattice box one cube short on its high side",
     ),
     Mutation(
         "hole_box_short",
-        "renderer.cpp",
+        "pass_plan.cpp",
         "hi.box = lattice_box(h, it.level, hb.lo, plus1(hb.hi));",
         "hi.box = lattice_box(h, it.level, hb.lo, hb.hi);",
         "off by one: a hole of a region one cube short (coarse cubes drawn under fine ones)",
@@ -125,18 +122,19 @@ MUTATIONS = [
     # --- segments and sampling ---
     Mutation(
         "drop_run_after_hole",
-        "renderer.cpp",
-        "if (cur < run_end) {",
-        "if (cur < run_end && (ci == 0 || ci < sc.cuts.size())) {",
+        "segment_emit.cpp",
+        "if (cur < run_end && run_end > ray.cut0 && cur < ray.cut1) {",
+        "if (cur < run_end && run_end > ray.cut0 && cur < ray.cut1"
+        " && (ci == 0 || ci < cuts_.size())) {",
         "dropped segment: the run of a region after its last hole",
     ),
     Mutation(
         "drop_cell_hit",
-        "renderer.cpp",
+        "segment_emit.cpp",
         """for (int k = 0; k < n; ++k) {
-                        CellHit hit = hits[k];""",
+                if (hits[k].t1 <= hits[k].t0) {""",
         """for (int k = 0; k + 1 < n; ++k) {
-                        CellHit hit = hits[k];""",
+                if (hits[k].t1 <= hits[k].t0) {""",
         "dropped segment: the last hit of every stitch cell",
     ),
     Mutation(
@@ -170,7 +168,7 @@ MUTATIONS = [
     # --- level transfer functions ---
     Mutation(
         "level_weight_shift",
-        "renderer.cpp",
+        "render_settings.h",
         "const size_t l = static_cast<size_t>(level);",
         "const size_t l = static_cast<size_t>(level + 1);",
         "wrong level weight: each level styled with the next finer level's weights",
@@ -199,9 +197,9 @@ MUTATIONS = [
     ),
     Mutation(
         "unit_inverted",
-        "renderer.cpp",
-        "sh.inv_unit = 1.0 / tf_.unit();",
-        "sh.inv_unit = tf_.unit();",
+        "render_settings.h",
+        "sh.inv_unit = 1.0 / tf.unit();",
+        "sh.inv_unit = tf.unit();",
         "opacity unit used as its inverse",
     ),
     Mutation(
@@ -214,66 +212,81 @@ MUTATIONS = [
     # --- which cells a pass draws ---
     Mutation(
         "skip_pyramids",
-        "renderer.cpp",
+        "pass_plan.cpp",
         "if (!in_pass(c.level, c.removed_at)) continue;",
         "if (!in_pass(c.level, c.removed_at) || c.shape == CellShape::Pyramid) continue;",
         "skipped stitch shape: pyramids",
     ),
     Mutation(
         "skip_prisms",
-        "renderer.cpp",
+        "pass_plan.cpp",
         "if (!in_pass(c.level, c.removed_at)) continue;",
         "if (!in_pass(c.level, c.removed_at) || c.shape == CellShape::Prism) continue;",
         "skipped stitch shape: prisms",
     ),
     Mutation(
         "skip_hexahedra",
-        "renderer.cpp",
+        "pass_plan.cpp",
         "if (!in_pass(c.level, c.removed_at)) continue;",
         "if (!in_pass(c.level, c.removed_at) || c.shape == CellShape::Hexahedron) continue;",
         "skipped stitch shape: deformed hexahedra",
     ),
     Mutation(
         "skip_other",
-        "renderer.cpp",
+        "pass_plan.cpp",
         "if (!in_pass(c.level, c.removed_at)) continue;",
         "if (!in_pass(c.level, c.removed_at) || c.shape == CellShape::Other) continue;",
         "skipped stitch shape: 7-corner cells at concave corners",
     ),
     Mutation(
         "skip_split",
-        "renderer.cpp",
+        "pass_plan.cpp",
         "if (!in_pass(c.level, c.removed_at)) continue;",
         "if (!in_pass(c.level, c.removed_at) || c.split()) continue;",
         "skipped stitch shape: the pyramids of folded cubes (ratio 3 and 4)",
     ),
     Mutation(
         "skip_blocks",
-        "renderer.cpp",
+        "pass_plan.cpp",
         "if (!in_pass(b.level, b.removed_at)) continue;",
         "if (!in_pass(b.level, b.removed_at) || b.level > 0) continue;",
         "dual blocks (borders between touching boxes) of fine levels not drawn",
     ),
     Mutation(
         "holes_in_last_pass",
-        "renderer.cpp",
-        "it.skip_holes = r.level < finest_in_pass && !r.holes.empty();",
-        "it.skip_holes = r.level + 1 < finest_in_pass && !r.holes.empty();",
+        "pass_plan.cpp",
+        "it.skip_holes = r.level < pl.finest && !r.holes.empty();",
+        "it.skip_holes = r.level + 1 < pl.finest && !r.holes.empty();",
         "top-down: a region does not skip the holes the next level fills",
     ),
     Mutation(
         "bottom_up_level",
-        "renderer.cpp",
-        ": (level >= coarsest && removed_at > finest_);",
-        ": (level > coarsest && removed_at > finest_);",
+        "pass_plan.cpp",
+        ": (level >= pl.coarsest && removed_at > pl.mesh_finest);",
+        ": (level > pl.coarsest && removed_at > pl.mesh_finest);",
         "bottom-up: the pass's coarsest level's stitch cells left out",
     ),
     Mutation(
         "background_unattenuated",
-        "renderer.cpp",
-        "out[0] = static_cast<float>(acc.E[0] + acc.T * bg[0]);",
-        "out[0] = static_cast<float>(acc.E[0] + bg[0]);",
+        "composite.h",
+        "out[0] = static_cast<T>(acc.E[0] + acc.T * bg[0]);",
+        "out[0] = static_cast<T>(acc.E[0] + bg[0]);",
         "background red not attenuated by the volume in front",
+    ),
+    # --- depth limits ---
+    Mutation(
+        "depth_slab_uncut",
+        "integrate.h",
+        "const double lo = a < r.cut0 ? r.cut0 : a, hi = b > r.cut1 ? r.cut1 : b;",
+        "const double lo = a < r.cut0 ? r.cut0 : a, hi = b;",
+        "depth: the Riemann slab a depth limit passes through is not cut",
+    ),
+    Mutation(
+        "depth_segment_uncut",
+        "segment_sink.cpp",
+        "t1 = std::min(t1, ray.cut1);",
+        "t1 = t1;",
+        "depth: a segment that passes the depth limit keeps its far end",
     ),
 ]
 
@@ -351,11 +364,26 @@ def run_tests(pkg: Path, python: str, timeout: float, extra: list[str]) -> tuple
     return ("pass" if r.returncode == 0 else "fail"), dt, "\n".join(tail[-15:])
 
 
+def sync_tree(src: Path, dst: Path) -> None:
+    """Copy native/ into dst, rewriting only files whose content differs (so an
+    incremental build stays incremental)."""
+    skip = shutil.ignore_patterns("_core*.so", "__pycache__", "*.egg-info", "build")
+    for root, dirs, files in os.walk(src):
+        rel = Path(root).relative_to(src)
+        dirs[:] = [d for d in dirs if d not in skip(root, dirs)]
+        (dst / rel).mkdir(parents=True, exist_ok=True)
+        for f in set(files) - set(skip(root, files)):
+            a, b = Path(root) / f, dst / rel / f
+            if not b.exists() or not filecmp.cmp(a, b, shallow=False):
+                shutil.copy2(a, b)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="+", help="run only these mutations")
     ap.add_argument("--list", action="store_true", help="list the mutations and exit")
     ap.add_argument("--keep", action="store_true", help="keep the temporary build folder")
+    ap.add_argument("--workdir", type=Path, help="build here and keep it (reused next time)")
     ap.add_argument("--jobs", type=int, default=2, help="build jobs (default 2)")
     ap.add_argument("--timeout", type=float, default=900, help="seconds per test run")
     ap.add_argument("--pytest", nargs=argparse.REMAINDER, default=[], help="extra pytest args")
@@ -376,16 +404,19 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         chosen = [m for m in MUTATIONS if m.name in args.only]
     python = sys.executable
-    tmp = Path(tempfile.mkdtemp(prefix="amrstitch-mutations-"))
+    if args.workdir:
+        args.keep = True
+        args.workdir.mkdir(parents=True, exist_ok=True)
+    tmp = (
+        args.workdir.resolve()
+        if args.workdir
+        else Path(tempfile.mkdtemp(prefix="amrstitch-mutations-"))
+    )
     t_start = time.perf_counter()
     rows = []
     try:
         src = tmp / "native"
-        shutil.copytree(
-            NATIVE,
-            src,
-            ignore=shutil.ignore_patterns("_core*.so", "__pycache__", "*.egg-info", "build"),
-        )
+        sync_tree(NATIVE, src)
         build_dir = tmp / "build"
         pkg = src / "python"
         print(f"building the unmutated copy in {tmp} ...", flush=True)
