@@ -39,7 +39,7 @@ venv() {
 
 setup() {
     venv .venv 3.13 "${BUILD_TOOLS[@]}" "bpy==5.2.*" "openimageio>=3" ruff "clang-format==19.*" \
-        matplotlib "yt==4.4.*"
+        matplotlib "yt==4.4.*" "distributed>=2024.1"  # distributed: amrstitch[dask] tests
     venv .venv311 3.11 "${BUILD_TOOLS[@]}" "bpy==4.5.*" "openimageio>=3"
 }
 

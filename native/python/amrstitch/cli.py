@@ -131,6 +131,9 @@ def _parser() -> argparse.ArgumentParser:
         help="also project transparent cells and count pixels whose ray segments do not "
         "chain (exit status 3 if any); the images are the same",
     )
+    from .distributed.command import add_series_parser  # needs no Dask until it runs
+
+    add_series_parser(sub)
     return p
 
 
@@ -206,6 +209,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "render":
             return render_command(args)
+        if args.command == "render-series":
+            from .distributed.command import series_command
+
+            return series_command(args)
     except (ValueError, OSError) as exc:  # HierarchyError is a ValueError
         print(f"amrstitch: error: {exc}", file=sys.stderr)
         return 1

@@ -1,0 +1,94 @@
+"""`python -m amrstitch render-series STEPS... --out DIR [--scheduler ADDR | --workers N]`."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+HELP = "render every step of a series over Dask workers (pip install 'amrstitch[dask]')"
+
+
+def add_series_parser(sub: argparse._SubParsersAction) -> None:
+    s = sub.add_parser("render-series", help=HELP, description=HELP)
+    s.add_argument("inputs", nargs="+", help="step files/folders and/or quoted globs")
+    s.add_argument("--out", required=True, help="output folder (one <step>.exr/.png each)")
+    where = s.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", help="address of a running Dask scheduler")
+    where.add_argument(
+        "--workers", type=int, help="local worker processes (default: cores/2; 0: serial)"
+    )
+    s.add_argument("--timeout", type=float, default=10.0, help="seconds to reach the scheduler")
+    s.add_argument("--retries", type=int, default=2, help="reruns of a step that raised")
+    s.add_argument("--skip-existing", action="store_true", help="keep frames already written")
+    s.add_argument("--field", default=None, help="field to render (default: the first)")
+    s.add_argument("--max-level", type=int, default=None, help="finest level to load")
+    s.add_argument("--size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
+    s.add_argument("--camera", help="camera JSON: one camera, a list per step, or keyframes")
+    s.add_argument("--eye", type=float, nargs=3, help="camera position (default: framed)")
+    s.add_argument("--target", type=float, nargs=3, help="look-at point (default: centre)")
+    s.add_argument("--up", type=float, nargs=3, default=(0.0, 0.0, 1.0))
+    s.add_argument("--fov", type=float, default=40.0, help="vertical field of view, degrees")
+    s.add_argument("--ortho-scale", type=float, help="orthographic view height instead")
+    s.add_argument("--orbit", type=float, default=0.0, help="turn the eye by DEG over the series")
+    s.add_argument("--range", type=float, nargs=2, metavar=("MIN", "MAX"))
+    s.add_argument("--log", action="store_true", help="log scale transfer function")
+    s.add_argument("--density", type=float, help="extinction per unit length at alpha 1")
+    s.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
+    s.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
+    s.add_argument("--samples-per-cell", type=int, default=4)
+    s.add_argument("--mapping", choices=("linear", "exact"), default="exact")
+    s.add_argument("--threads", type=int, default=0, help="native threads per step (0: auto)")
+
+
+def series_command(args: argparse.Namespace) -> int:
+    from .cluster import SchedulerUnreachable
+    from .series import SeriesError, render_series
+    from .settings import CameraPath, CameraSpec, RenderSettings, load_camera_path
+
+    try:
+        if args.camera:
+            if args.eye or args.target or args.ortho_scale:
+                raise ValueError("give --camera or --eye/--target/--ortho-scale, not both")
+            cameras = load_camera_path(args.camera)
+            cameras = CameraPath(cameras.cameras, cameras.keyframes, args.orbit)
+        else:
+            cam = CameraSpec(
+                eye=tuple(args.eye) if args.eye else None,
+                target=tuple(args.target) if args.target else None,
+                up=tuple(args.up),
+                fov=args.fov,
+                ortho_scale=args.ortho_scale,
+            )
+            cameras = CameraPath(cameras=(cam,), orbit_deg=args.orbit)
+        settings = RenderSettings(
+            field=args.field,
+            max_level=args.max_level,
+            size=tuple(args.size),
+            range=tuple(args.range) if args.range else None,
+            log=args.log,
+            density=args.density,
+            opacity=tuple(args.opacity or ()),
+            saturation=tuple(args.saturation or ()),
+            samples_per_cell=args.samples_per_cell,
+            mapping=args.mapping,
+            threads=args.threads,
+        )
+        results = render_series(
+            args.inputs,
+            args.out,
+            cameras,
+            settings,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            retries=args.retries,
+            timeout=args.timeout,
+            skip_existing=args.skip_existing,
+        )
+    except SchedulerUnreachable as e:
+        print(f"amrstitch: error: {e}", file=sys.stderr)
+        return 4
+    except (ImportError, ValueError, OSError, SeriesError) as e:
+        print(f"amrstitch: error: {e}", file=sys.stderr)
+        return 1
+    print(f"amrstitch: {len(results)} frames in {args.out}", file=sys.stderr)
+    return 0

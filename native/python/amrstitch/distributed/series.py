@@ -1,0 +1,229 @@
+"""Render every step of a series, one Dask task per step.
+
+Each task loads its step on the worker, builds the mesh, renders the complete image and
+writes `<frame>.exr` and `<frame>.png` into the output folder under a temporary name in
+that folder, renamed when complete (cli.write_pass), so a frame is there whole or not at
+all. The client sends file names and settings and gets back a few numbers per step; no
+step's data ever reaches it. A task whose worker dies is rerun elsewhere by the
+scheduler; one that raises is retried `retries` times.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import sys
+import time
+import uuid
+from collections.abc import Callable, Iterable, Sequence
+
+from .cluster import dask_client, require_distributed
+from .settings import CameraPath, Domain, RenderSettings, domain_of, level_weights
+from .settings import transfer_function as make_transfer_function
+from .steps import expand_steps, frame_name
+
+
+class SeriesError(RuntimeError):
+    """Some steps failed; `failures` maps each failed step to its error text."""
+
+    def __init__(self, failures: dict[str, str], done: int) -> None:
+        self.failures = failures
+        lines = [f"  {step}: {err}" for step, err in failures.items()]
+        super().__init__(
+            f"{len(failures)} of {len(failures) + done} steps failed:\n" + "\n".join(lines)
+        )
+
+
+def describe_step(path: str, settings: RenderSettings) -> Domain:
+    """World bounds and value range of one step (runs on a worker)."""
+    from .. import load
+
+    return domain_of(load(path, field=settings.field, max_level=settings.max_level))
+
+
+def render_step(
+    path: str,
+    out_dir: str,
+    index: int,
+    count: int,
+    cameras: CameraPath,
+    settings: RenderSettings,
+    domain: Domain,
+    skip_existing: bool = False,
+) -> dict:
+    """Load, build, render and write one step; returns its timings and file names.
+
+    `domain` is the series' reference (its first step): framing and the default transfer
+    function range come from it, so every frame of the series shares them.
+    """
+    from .. import Mesh, load, render_image
+    from ..cli import write_pass
+
+    name = frame_name(path)
+    stem = os.path.join(out_dir, name)
+    info = {"index": index, "step": path, "name": name, "files": [f"{stem}.exr", f"{stem}.png"]}
+    info.update(host=socket.gethostname(), pid=os.getpid())
+    if skip_existing and all(os.path.exists(f) for f in info["files"]):
+        return {**info, "skipped": True}
+    t0 = time.perf_counter()
+    h = load(path, field=settings.field, max_level=settings.max_level)
+    t1 = time.perf_counter()
+    mesh = Mesh(h)
+    t2 = time.perf_counter()
+    camera = cameras.at(index, count, domain).build(settings.size)
+    n = h.num_levels
+    rendered = render_image(
+        mesh,
+        camera,
+        make_transfer_function(settings, domain),
+        level_opacity=level_weights(settings.opacity, n),
+        level_saturation=level_weights(settings.saturation, n),
+        samples_per_cell=settings.samples_per_cell,
+        mapping=settings.mapping,
+        threads=settings.threads,
+    )
+    t3 = time.perf_counter()
+    os.makedirs(out_dir, exist_ok=True)
+    files = write_pass(rendered.image, stem)
+    t4 = time.perf_counter()
+    return {
+        **info,
+        "files": files,
+        "skipped": False,
+        "cells": int(h.num_cells),
+        "load_s": t1 - t0,
+        "mesh_s": t2 - t1,
+        "render_s": t3 - t2,
+        "write_s": t4 - t3,
+    }
+
+
+def print_progress(result: dict, done: int, total: int) -> None:
+    """Default progress report: one line per finished step, on stderr."""
+    if result.get("skipped"):
+        what = "already there, skipped"
+    else:
+        what = (
+            f"load {result['load_s']:.2f} s, mesh {result['mesh_s']:.2f} s, "
+            f"render {result['render_s']:.2f} s on {result['host']}:{result['pid']}"
+        )
+    print(f"amrstitch: [{done}/{total}] {result['name']}: {what}", file=sys.stderr, flush=True)
+
+
+def render_series(
+    inputs: Iterable[str | os.PathLike] | str,
+    out_dir: str | os.PathLike,
+    cameras: CameraPath | None = None,
+    settings: RenderSettings | None = None,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    client: object | None = None,
+    retries: int = 2,
+    timeout: float = 10.0,
+    skip_existing: bool = False,
+    on_step: Callable[[dict, int, int], None] | None = print_progress,
+) -> list[dict]:
+    """Render every step of a series; returns one result dict per step, in step order.
+
+    inputs: step paths and/or globs (a glob's matches in numeric order). out_dir: where
+    `<frame>.exr/.png` go (frame = the step's name, as `python -m amrstitch render`
+    names its final image). cameras: one camera, a list, keyframes or an orbit
+    (default: framed on the first step). settings: field, transfer function, quality.
+    Where it runs: `client` (an existing distributed.Client), else `scheduler` (an
+    address), else a LocalCluster of `workers` processes started and closed here;
+    workers=0 renders serially in this process without Dask (the reference the
+    distributed frames equal bit for bit). Failed steps raise SeriesError at the end,
+    after every other frame is written.
+    """
+    steps = expand_steps([inputs] if isinstance(inputs, (str, os.PathLike)) else inputs)
+    cameras = cameras or CameraPath()
+    settings = settings or RenderSettings()
+    out = os.fspath(out_dir)
+    os.makedirs(out, exist_ok=True)
+    if workers == 0 and client is None and scheduler is None:
+        return _serial(steps, out, cameras, settings, skip_existing, on_step)
+    if client is not None:
+        return _distributed(client, steps, out, cameras, settings, retries, skip_existing, on_step)
+    if scheduler is None and settings.threads == 0:
+        # Share this machine's cores between the local workers' native thread pools.
+        n = workers if workers else max(1, (os.cpu_count() or 2) // 2)
+        settings = _with_threads(settings, max(1, (os.cpu_count() or 1) // n))
+    with dask_client(scheduler, workers, timeout=timeout) as c:
+        return _distributed(c, steps, out, cameras, settings, retries, skip_existing, on_step)
+
+
+def _with_threads(settings: RenderSettings, threads: int) -> RenderSettings:
+    return RenderSettings(**{**settings.to_dict(), "threads": threads})
+
+
+def _serial(
+    steps: Sequence[str],
+    out: str,
+    cameras: CameraPath,
+    settings: RenderSettings,
+    skip_existing: bool,
+    on_step: Callable | None,
+) -> list[dict]:
+    domain = describe_step(steps[0], settings)
+    results, failures = [], {}
+    for i, step in enumerate(steps):
+        try:
+            r = render_step(step, out, i, len(steps), cameras, settings, domain, skip_existing)
+        except Exception as e:  # noqa: BLE001 - reported per step, like the Dask path
+            failures[step] = f"{type(e).__name__}: {e}"
+            continue
+        results.append(r)
+        if on_step:
+            on_step(r, len(results), len(steps))
+    if failures:
+        raise SeriesError(failures, len(results))
+    return results
+
+
+def _distributed(
+    client: object,
+    steps: Sequence[str],
+    out: str,
+    cameras: CameraPath,
+    settings: RenderSettings,
+    retries: int,
+    skip_existing: bool,
+    on_step: Callable | None,
+) -> list[dict]:
+    dd = require_distributed()
+    run = uuid.uuid4().hex[:8]
+    domain = client.submit(describe_step, steps[0], settings, key=f"describe-{run}")
+    futures = {}
+    for i, step in enumerate(steps):
+        f = client.submit(
+            render_step,
+            step,
+            out,
+            i,
+            len(steps),
+            cameras,
+            settings,
+            domain,  # resolved on the worker: the client never waits for it
+            skip_existing,
+            retries=retries,
+            key=f"render-{frame_name(step)}-{run}",
+        )
+        futures[f] = step
+    results, failures = {}, {}
+    try:
+        for f in dd.as_completed(list(futures)):
+            step = futures[f]
+            if f.status == "error":
+                exc = f.exception()
+                failures[step] = f"{type(exc).__name__}: {exc}"
+                continue
+            r = f.result()
+            results[step] = r
+            if on_step:
+                on_step(r, len(results), len(steps))
+    finally:
+        client.cancel(list(futures) + [domain])
+    if failures:
+        raise SeriesError(failures, len(results))
+    return [results[s] for s in steps]

@@ -1,0 +1,294 @@
+"""What a distributed render needs, as plain data that travels to workers.
+
+Native objects (Camera, TransferFunction, Mesh) are built on the worker from these
+dicts, so nothing native is pickled and the client never holds a step's data. The
+defaults follow `python -m amrstitch render`: the same framing, transfer function and
+quality, so a series frame equals that command's final image for the same step.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+# The default view direction and framing margin of `python -m amrstitch render`.
+_VIEW_DIRECTION = (1.0, -1.4, 0.9)
+_MARGIN = 1.1
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """Everything but the camera: field, transfer function, quality, image size."""
+
+    field: str | int | None = None
+    max_level: int | None = None
+    size: tuple[int, int] = (640, 480)
+    range: tuple[float, float] | None = None  # None: the first step's value range
+    log: bool = False
+    density: float | None = None  # None: 4 / domain diagonal, as the render command
+    opacity: tuple[float, ...] = ()
+    saturation: tuple[float, ...] = ()
+    samples_per_cell: int = 4
+    mapping: str = "exact"
+    threads: int = 0  # native threads per task; 0 = every core of the worker's machine
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Domain:
+    """World bounds and value range of a step: all the client learns about the data."""
+
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+    value_range: tuple[float, float]
+    num_levels: int = 1
+    num_cells: int = 0
+
+    @property
+    def centre(self) -> np.ndarray:
+        return (np.asarray(self.lo) + np.asarray(self.hi)) / 2
+
+    @property
+    def radius(self) -> float:
+        return float(np.linalg.norm(np.asarray(self.hi) - np.asarray(self.lo)) / 2)
+
+
+def domain_of(h: object) -> Domain:
+    """The Domain of a loaded Hierarchy (world box of level 0's domain)."""
+    lo, hi = (np.asarray(v, dtype=np.float64) for v in h.domain(0))
+    dx, origin = np.asarray(h.dx(0)), np.asarray(h.origin)
+    wlo, whi = origin + lo * dx, origin + (hi + 1) * dx
+    vmin, vmax = h.value_range
+    return Domain(
+        tuple(float(v) for v in wlo),
+        tuple(float(v) for v in whi),
+        (float(vmin), float(vmax)),
+        int(h.num_levels),
+        int(h.num_cells),
+    )
+
+
+# ----------------------------------------------------------------------------- cameras
+
+
+@dataclass(frozen=True)
+class CameraSpec:
+    """A camera as data. eye/target None: framed on the domain as the render command does.
+
+    Either look-at (eye, target, up, fov or ortho_scale) or explicit 4x4 matrices
+    (world_to_camera, projection, as amrstitch.Camera.from_matrices takes them).
+    """
+
+    eye: tuple[float, float, float] | None = None
+    target: tuple[float, float, float] | None = None
+    up: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    fov: float = 40.0
+    ortho_scale: float | None = None
+    world_to_camera: tuple[tuple[float, ...], ...] | None = None
+    projection: tuple[tuple[float, ...], ...] | None = None
+
+    def framed(self, domain: Domain) -> CameraSpec:
+        """The same camera with eye and target filled in from the domain."""
+        if self.world_to_camera is not None:
+            return self
+        target = np.asarray(self.target) if self.target is not None else domain.centre
+        if self.eye is not None:
+            eye = np.asarray(self.eye, dtype=np.float64)
+        else:
+            d = np.asarray(_VIEW_DIRECTION) / np.linalg.norm(_VIEW_DIRECTION)
+            eye = target + d * _MARGIN * domain.radius / math.sin(math.radians(self.fov) / 2)
+        return CameraSpec(
+            tuple(float(v) for v in eye),
+            tuple(float(v) for v in target),
+            self.up,
+            self.fov,
+            self.ortho_scale,
+        )
+
+    def build(self, size: Sequence[int]):  # noqa: ANN201 (amrstitch.Camera)
+        """The native camera (call framed() first when eye or target is None)."""
+        from .. import Camera
+
+        width, height = int(size[0]), int(size[1])
+        if self.world_to_camera is not None:
+            if self.projection is None:
+                raise ValueError("a camera with world_to_camera also needs projection")
+            return Camera.from_matrices(self.world_to_camera, self.projection, width, height)
+        if self.eye is None or self.target is None:
+            raise ValueError("camera has no eye or target; frame it on the domain first")
+        eye, target, up = list(self.eye), list(self.target), list(self.up)
+        if self.ortho_scale:
+            return Camera.orthographic(eye, target, up, self.ortho_scale, width, height)
+        return Camera.look_at(eye, target, up, self.fov, width, height)
+
+
+_CAMERA_KEYS = {"eye", "target", "up", "fov", "ortho_scale", "world_to_camera", "projection"}
+
+
+def camera_from_dict(d: dict, where: str = "camera") -> CameraSpec:
+    """A CameraSpec from a JSON object; unknown keys are an error (typos must not pass)."""
+    if not isinstance(d, dict):
+        raise ValueError(f"{where}: expected an object with eye/target/up/fov, got {d!r:.60}")
+    extra = set(d) - _CAMERA_KEYS - {"step"}
+    if extra:
+        raise ValueError(f"{where}: unknown keys {sorted(extra)} (known: {sorted(_CAMERA_KEYS)})")
+
+    def vec(key: str, n: int = 3) -> tuple | None:
+        if d.get(key) is None:
+            return None
+        v = np.asarray(d[key], dtype=np.float64)
+        if v.shape != (n,) or not np.all(np.isfinite(v)):
+            raise ValueError(f"{where}: {key} must be {n} finite numbers, got {d[key]!r}")
+        return tuple(float(x) for x in v)
+
+    def mat(key: str) -> tuple | None:
+        if d.get(key) is None:
+            return None
+        m = np.asarray(d[key], dtype=np.float64)
+        if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+            raise ValueError(f"{where}: {key} must be a finite 4x4 matrix")
+        return tuple(tuple(float(x) for x in row) for row in m)
+
+    fov = float(d.get("fov", 40.0))
+    if not 0 < fov < 180:
+        raise ValueError(f"{where}: fov {fov} is not between 0 and 180 degrees")
+    ortho = d.get("ortho_scale")
+    if ortho is not None and not float(ortho) > 0:
+        raise ValueError(f"{where}: ortho_scale {ortho} is not positive")
+    return CameraSpec(
+        eye=vec("eye"),
+        target=vec("target"),
+        up=vec("up") or (0.0, 0.0, 1.0),
+        fov=fov,
+        ortho_scale=None if ortho is None else float(ortho),
+        world_to_camera=mat("world_to_camera"),
+        projection=mat("projection"),
+    )
+
+
+@dataclass(frozen=True)
+class CameraPath:
+    """One camera per step: a fixed camera, a list, keyframes, or an orbit.
+
+    keyframes: (step index, CameraSpec) sorted by step; cameras between two keyframes
+    are interpolated linearly in eye, target, up and fov (clamped before the first and
+    after the last). orbit_deg turns the eye about the up axis through the target by
+    that many degrees over the series (first step at 0, last at orbit_deg).
+    """
+
+    cameras: tuple[CameraSpec, ...] = (CameraSpec(),)
+    keyframes: tuple[tuple[int, CameraSpec], ...] = ()
+    orbit_deg: float = 0.0
+
+    def at(self, index: int, count: int, domain: Domain) -> CameraSpec:
+        """The framed camera of step `index` of `count`."""
+        if self.keyframes:
+            cam = _interpolate(self.keyframes, index, domain)
+        elif len(self.cameras) == 1:
+            cam = self.cameras[0].framed(domain)
+        else:
+            if len(self.cameras) != count:
+                raise ValueError(f"camera path has {len(self.cameras)} cameras for {count} steps")
+            cam = self.cameras[index].framed(domain)
+        if self.orbit_deg:
+            cam = _orbit(cam, self.orbit_deg * index / max(1, count - 1))
+        return cam
+
+
+def _interpolate(keys: Sequence[tuple[int, CameraSpec]], index: int, domain: Domain) -> CameraSpec:
+    framed = [(s, c.framed(domain)) for s, c in keys]
+    if any(c.world_to_camera is not None for _, c in framed):
+        raise ValueError("keyframes must be look-at cameras (eye/target/up/fov), not matrices")
+    if index <= framed[0][0]:
+        return framed[0][1]
+    if index >= framed[-1][0]:
+        return framed[-1][1]
+    for (s0, a), (s1, b) in zip(framed, framed[1:], strict=False):
+        if s0 <= index <= s1:
+            w = (index - s0) / (s1 - s0)
+
+            def mix(x: Sequence[float], y: Sequence[float], w: float = w) -> tuple:
+                return tuple(float((1 - w) * p + w * q) for p, q in zip(x, y, strict=True))
+
+            ortho = None
+            if a.ortho_scale and b.ortho_scale:
+                ortho = (1 - w) * a.ortho_scale + w * b.ortho_scale
+            return CameraSpec(
+                mix(a.eye, b.eye),
+                mix(a.target, b.target),
+                mix(a.up, b.up),
+                (1 - w) * a.fov + w * b.fov,
+                ortho,
+            )
+    raise AssertionError("unreachable: keyframes are sorted")
+
+
+def _orbit(cam: CameraSpec, degrees: float) -> CameraSpec:
+    if cam.world_to_camera is not None:
+        raise ValueError("an orbit needs a look-at camera, not matrices")
+    axis = np.asarray(cam.up, dtype=np.float64)
+    axis /= np.linalg.norm(axis)
+    v = np.asarray(cam.eye) - np.asarray(cam.target)
+    a = math.radians(degrees)
+    # Rodrigues' rotation of the eye offset about the up axis.
+    v = v * math.cos(a) + np.cross(axis, v) * math.sin(a) + axis * (axis @ v) * (1 - math.cos(a))
+    eye = np.asarray(cam.target) + v
+    return CameraSpec(tuple(float(x) for x in eye), cam.target, cam.up, cam.fov, cam.ortho_scale)
+
+
+def load_camera_path(path: str | os.PathLike) -> CameraPath:
+    """Read a camera path from JSON: one camera object, a list with one camera per step,
+    or {"keyframes": [{"step": 0, "eye": ...}, ...]}."""
+    try:
+        with open(path) as f:
+            data = json.load(f)
+    except OSError as e:
+        raise OSError(f"{path}: cannot read the camera file: {e.strerror or e}") from None
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: not valid JSON: {e}") from None
+    if isinstance(data, list):
+        if not data:
+            raise ValueError(f"{path}: the camera list is empty")
+        cams = [camera_from_dict(d, f"{path}: camera {i}") for i, d in enumerate(data)]
+        return CameraPath(cameras=tuple(cams))
+    if isinstance(data, dict) and "keyframes" in data:
+        keys = data["keyframes"]
+        if not isinstance(keys, list) or not keys:
+            raise ValueError(f"{path}: keyframes must be a non-empty list")
+        out = []
+        for i, d in enumerate(keys):
+            if not isinstance(d, dict) or not isinstance(d.get("step"), int) or d["step"] < 0:
+                raise ValueError(f"{path}: keyframe {i} needs an integer step >= 0")
+            out.append((d["step"], camera_from_dict(d, f"{path}: keyframe {i}")))
+        out.sort(key=lambda k: k[0])
+        if len({s for s, _ in out}) != len(out):
+            raise ValueError(f"{path}: two keyframes share a step")
+        return CameraPath(keyframes=tuple(out))
+    return CameraPath(cameras=(camera_from_dict(data, str(path)),))
+
+
+# ------------------------------------------------------------------ worker-side builders
+
+
+def transfer_function(settings: RenderSettings, domain: Domain):  # noqa: ANN201
+    """The native TransferFunction, as `python -m amrstitch render` builds it."""
+    from .. import TransferFunction
+    from ..cli import slab_opacity, stops_rgba
+
+    vmin, vmax = settings.range if settings.range else domain.value_range
+    rgba = stops_rgba()
+    density = settings.density if settings.density else 4.0 / (2 * domain.radius)
+    rgba[:, 3] = slab_opacity(rgba[:, 3], density)
+    return TransferFunction(rgba, vmin, vmax, "log" if settings.log else "linear")
+
+
+def level_weights(values: Sequence[float], num_levels: int) -> list[float]:
+    """Per-level weights padded with 1 (or cut) to the step's number of levels."""
+    return (list(values) + [1.0] * num_levels)[:num_levels]

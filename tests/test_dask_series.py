@@ -1,0 +1,236 @@
+"""render-series over a Dask LocalCluster (two worker processes): frames equal the serial
+render and `python -m amrstitch render` bit for bit, camera paths, a lost worker's step
+is redone, clear errors, and no worker process outlives a run."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import OpenImageIO as oiio
+import psutil
+import pytest
+from distributed import Client, LocalCluster
+
+import amrstitch
+from amrstitch.cli import main
+from amrstitch.distributed import (
+    CameraPath,
+    CameraSpec,
+    Domain,
+    RenderSettings,
+    SchedulerUnreachable,
+    SeriesError,
+    load_camera_path,
+    render_series,
+)
+from amrstitch.distributed.series import describe_step
+
+from amr_cases import build, case_boxes, smooth_field
+
+DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
+if not DATA.exists():
+    DATA = Path("/work/shared/data")
+CLAW = DATA / "amrclaw" / "euler_3d_radial_r22"
+SIZE = (40, 30)
+
+
+def read_exr(path: str | os.PathLike) -> np.ndarray:
+    inp = oiio.ImageInput.open(str(path))
+    assert inp is not None, oiio.geterror()
+    try:
+        return inp.read_image(oiio.FLOAT)
+    finally:
+        inp.close()
+
+
+def series(tmp: Path, count: int = 3) -> list[str]:
+    """`count` .npz steps of one layout whose field moves with the step."""
+    boxes, ratios = case_boxes("touching")
+    paths = []
+    for s in range(count):
+
+        def field(x, y, z, s=s):
+            return smooth_field(x + 0.1 * s, y, z) + 2.0
+
+        p = tmp / f"step{s:04d}.npz"
+        amrstitch.save_npz(build(boxes, ratios, field=field), p)
+        paths.append(str(p))
+    return paths
+
+
+@pytest.fixture(scope="module")
+def client():
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=":0") as cluster, Client(cluster) as c:  # fmt: skip
+        yield c
+
+
+def test_frames_equal_serial_and_render_command(tmp_path, client):
+    steps = series(tmp_path)
+    settings = RenderSettings(size=SIZE, range=(1.0, 3.5), samples_per_cell=2)
+    cams = CameraPath(orbit_deg=60.0)
+    dist = render_series(steps, tmp_path / "dask", cams, settings, client=client, on_step=None)
+    serial = render_series(steps, tmp_path / "serial", cams, settings, workers=0, on_step=None)
+    assert [r["name"] for r in dist] == ["step0000_npz", "step0001_npz", "step0002_npz"]
+    assert len({r["pid"] for r in dist} - {os.getpid()}) >= 1  # ran in the workers
+    images = []
+    for i, (d, s) in enumerate(zip(dist, serial, strict=True)):
+        a, b = read_exr(d["files"][0]), read_exr(s["files"][0])
+        assert a.shape == (SIZE[1], SIZE[0], 4)
+        np.testing.assert_array_equal(a, b)
+        assert a[..., 3].max() > 0.05  # not blank
+        images.append(a)
+        # The batch render command, given this step's camera, writes the same final image.
+        cam = cams.at(i, len(steps), describe_step(steps[0], settings))
+        cli = tmp_path / f"cli{i}"
+        argv = ["render", steps[i], "--out", str(cli), "--size", *map(str, SIZE)]
+        argv += ["--eye", *map(str, cam.eye), "--target", *map(str, cam.target)]
+        argv += ["--range", "1.0", "3.5", "--samples-per-cell", "2"]
+        assert main(argv) == 0
+        np.testing.assert_array_equal(read_exr(cli / f"step{i:04d}_npz.exr"), a)
+    assert not np.array_equal(images[0], images[2])  # the orbit and the data moved
+
+
+def test_camera_json_list_keyframes_and_errors(tmp_path, client):
+    steps = series(tmp_path, 2)
+    eyes = [[4.0, -3.0, 2.5], [-3.0, -4.0, 2.0]]
+    path = tmp_path / "cams.json"
+    path.write_text(json.dumps([{"eye": e, "target": [0.8, 0.8, 0.8], "fov": 35} for e in eyes]))
+    settings = RenderSettings(size=SIZE, range=(1.0, 3.5), samples_per_cell=1)
+    res = render_series(steps, tmp_path / "o", load_camera_path(path), settings,
+                        client=client, on_step=None)  # fmt: skip
+    for r, eye in zip(res, eyes, strict=True):
+        cam = CameraPath(cameras=(CameraSpec(eye=tuple(eye), target=(0.8,) * 3, fov=35),))
+        ref = render_series(
+            [r["step"]], tmp_path / f"ref{r['index']}", cam, settings, workers=0, on_step=None
+        )
+        np.testing.assert_array_equal(read_exr(r["files"][0]), read_exr(ref[0]["files"][0]))
+    # Keyframes interpolate eye, target, up and fov linearly and clamp outside.
+    path.write_text(json.dumps({"keyframes": [
+        {"step": 2, "eye": [0, -4, 0], "target": [0, 0, 0], "fov": 30},
+        {"step": 6, "eye": [4, 0, 0], "target": [0, 0, 2], "fov": 50},
+    ]}))  # fmt: skip
+    keys = load_camera_path(path)
+    dom = Domain((0.0,) * 3, (1.0,) * 3, (0.0, 1.0))
+    assert keys.at(0, 10, dom).eye == (0.0, -4.0, 0.0)
+    mid = keys.at(3, 10, dom)
+    assert mid.eye == (1.0, -3.0, 0.0) and mid.target == (0.0, 0.0, 0.5) and mid.fov == 35.0
+    assert keys.at(9, 10, dom).eye == (4.0, 0.0, 0.0)
+    path.write_text(json.dumps({"eye": [1, 2], "target": [0, 0, 0]}))
+    with pytest.raises(ValueError, match="eye must be 3 finite numbers"):
+        load_camera_path(path)
+    path.write_text(json.dumps({"eyes": [1, 2, 3]}))
+    with pytest.raises(ValueError, match="unknown keys"):
+        load_camera_path(path)
+    two = CameraPath(cameras=(CameraSpec(), CameraSpec()))
+    with pytest.raises(ValueError, match="2 cameras for 3 steps"):
+        two.at(0, 3, dom)
+
+
+def test_lost_worker_step_is_rerun(tmp_path, client):
+    """A worker is restarted while it renders a step; the step finishes elsewhere and the
+    frame equals the serial one."""
+    steps = series(tmp_path, 2)
+    settings = RenderSettings(size=(160, 120), range=(1.0, 3.5), samples_per_cell=16)
+    killed = []
+
+    def kill_a_busy_worker():
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not killed:
+            busy = [w for w, keys in client.processing().items()
+                    if any(str(k).startswith("render-") for k in keys)]  # fmt: skip
+            if busy:
+                pid = client.run(os.getpid, workers=busy[:1])[busy[0]]
+                psutil.Process(pid).kill()  # the worker dies mid-task; its nanny restarts it
+                killed.append(pid)
+            time.sleep(0.01)
+
+    killer = threading.Thread(target=kill_a_busy_worker)
+    killer.start()
+    res = render_series(steps, tmp_path / "d", None, settings, client=client, on_step=None)
+    killer.join()
+    assert killed, "no worker was busy long enough to be killed"
+    assert all(r["pid"] != killed[0] for r in res)  # finished by a live worker
+    ref = render_series(steps, tmp_path / "s", None, settings, workers=0, on_step=None)
+    for r, s in zip(res, ref, strict=True):
+        np.testing.assert_array_equal(read_exr(r["files"][0]), read_exr(s["files"][0]))
+    client.wait_for_workers(2, timeout=30)
+
+
+def test_unreachable_scheduler_is_a_clear_error_in_time(tmp_path, capsys):
+    t0 = time.monotonic()
+    with pytest.raises(SchedulerUnreachable, match="cannot reach the Dask scheduler at"):
+        render_series(series(tmp_path, 1), tmp_path / "o", scheduler="tcp://127.0.0.1:9",
+                      timeout=2)  # fmt: skip
+    assert time.monotonic() - t0 < 20
+    argv = ["render-series", str(tmp_path / "*.npz"), "--out", str(tmp_path / "o")]
+    assert main([*argv, "--scheduler", "tcp://127.0.0.1:9", "--timeout", "1"]) == 4
+    assert "cannot reach the Dask scheduler" in capsys.readouterr().err
+
+
+def _children() -> set[int]:
+    return {p.pid for p in psutil.Process().children(recursive=True)}
+
+
+def _wait_for_children(want: set[int], seconds: float = 30.0) -> set[int]:
+    """The child processes once they are `want` again, or after `seconds`."""
+    deadline = time.monotonic() + seconds
+    while _children() != want and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return _children()
+
+
+def test_cli_glob_on_shared_series_local_cluster_closed_after(tmp_path, capsys):
+    before = _children()
+    out = tmp_path / "frames"
+    argv = ["render-series", str(CLAW / "fort.q*"), "--out", str(out), "--workers", "2"]
+    argv += ["--size", *map(str, SIZE), "--samples-per-cell", "1", "--mapping", "linear"]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert "LocalCluster of 2 worker processes" in err
+    assert "[1/2]" in err and "[2/2]" in err  # the progress counter
+    for name in ("fort_q0000", "fort_q0003"):
+        img = read_exr(out / f"{name}.exr")
+        assert img.shape == (SIZE[1], SIZE[0], 4) and img[..., 3].max() > 0
+        assert (out / f"{name}.png").is_file()
+    assert not list(out.glob("*partial*"))  # written under a temporary name, then renamed
+    assert _wait_for_children(before) == before  # no worker outlives the command
+
+
+def test_failed_step_reported_others_written_cluster_closed(tmp_path):
+    before = _children()
+    steps = series(tmp_path, 2)
+    settings = RenderSettings(size=(16, 12), samples_per_cell=1)
+    bad = tmp_path / "step0005.npz"
+    bad.write_bytes(b"PK\x03\x04 this is not a zip archive")
+    with pytest.raises(SeriesError) as err:
+        render_series([*steps, str(bad)], tmp_path / "bad", None, settings, workers=2,
+                      retries=0, on_step=None)  # fmt: skip
+    assert list(err.value.failures) == [str(bad)] and "step0005.npz" in str(err.value)
+    assert (tmp_path / "bad" / "step0001_npz.exr").is_file()  # the good steps are written
+    assert _wait_for_children(before) == before
+
+
+def test_core_and_cli_work_without_dask(tmp_path):
+    """With `distributed` unimportable, amrstitch and `render` work and `render-series`
+    says how to install the extra."""
+    code = (
+        "import sys; sys.modules['distributed'] = None\n"
+        "import amrstitch, amrstitch.distributed\n"
+        "from amrstitch.cli import main\n"
+        f"assert main(['render', {series(tmp_path, 1)[0]!r}, '--out', {str(tmp_path)!r},"
+        " '--size', '8', '8']) == 0\n"
+        f"sys.exit(main(['render-series', {str(tmp_path / '*.npz')!r}, '--out', "
+        f"{str(tmp_path / 's')!r}, '--workers', '2']))\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env=os.environ.copy(), timeout=120)  # fmt: skip
+    assert run.returncode == 1, run.stderr
+    assert "pip install 'amrstitch[dask]'" in run.stderr
