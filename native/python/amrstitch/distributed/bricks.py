@@ -226,16 +226,22 @@ def _on_cluster(
         client.submit(render_brick, p, i, cam, settings, retries=retries, key=f"brick-{i}-{run}")
         for i in range(len(p.bricks))
     ]
-    count = iter(range(len(leaves)))
+    held = list(leaves)  # every future stays referenced until the frame is done
 
     def combine(front: object, back: object) -> object:
-        key = f"over-{next(count)}-{run}"
-        return client.submit(composite_parts, front, back, retries=retries, key=key)
+        key = f"over-{len(held) - len(leaves)}-{run}"
+        f = client.submit(composite_parts, front, back, retries=retries, key=key)
+        held.append(f)
+        return f
 
     top = reduce_tree(p.tree, p.layout, view, lambda i: leaves[i], combine)
     stats = [client.submit(_stats, f, key=f"stats-{i}-{run}") for i, f in enumerate(leaves)]
+    held += stats
+    image_future = client.submit(_image, top, key=f"image-{run}")
+    held.append(image_future)
     try:
-        image = client.submit(_image, top, key=f"image-{run}").result()
-        return image, client.gather(stats)
-    finally:
-        client.cancel([*leaves, *stats, top])
+        return image_future.result(), client.gather(stats)
+    except BaseException:
+        # Stop what still runs; all dependents are held, so the cancel cascade is clean.
+        client.cancel(held)
+        raise

@@ -222,8 +222,9 @@ def _distributed(
             results[step] = r
             if on_step:
                 on_step(r, len(results), len(steps))
-    finally:
-        client.cancel(list(futures) + [domain])
+    except BaseException:  # Ctrl-C or a lost client: stop the steps not yet done
+        client.cancel([f for f in futures if not f.done()])
+        raise
     if failures:
         raise SeriesError(failures, len(results))
     return [results[s] for s in steps]
