@@ -21,7 +21,9 @@ def over(front: np.ndarray, back: np.ndarray) -> np.ndarray:
     back = np.asarray(back, dtype=np.float32)
     if front.shape != back.shape or front.shape[-1] != 4:
         raise ValueError(f"images differ in shape: {front.shape} and {back.shape}")
-    return front + (np.float32(1.0) - front[..., 3:4]) * back
+    out = (np.float32(1.0) - front[..., 3:4]) * back
+    out += front
+    return out
 
 
 def over_all(images_front_to_back: Sequence[np.ndarray]) -> np.ndarray:
