@@ -18,6 +18,7 @@ from amrstitch.distributed.brick_reader import (
     plotfile_layout,
     read_plotfile_region,
 )
+from amrstitch.distributed.bricks import DEFAULT_GHOST
 from amrstitch.distributed.composite import over, over_all, reduce_tree
 from amrstitch.distributed.kdtree import Brick, brick_cells, layout_of_hierarchy, split, view_order
 from amrstitch.io.plotfile import read_header
@@ -130,7 +131,7 @@ def test_brick_mesh_equals_whole_mesh_inside_the_brick(name):
     for count in COUNTS:
         bricks, _ = split(layout, count)
         for b in bricks:
-            part = crop_hierarchy(h, b.grown(2, Brick(*layout.domain)))
+            part = crop_hierarchy(h, b.grown(DEFAULT_GHOST, Brick(*layout.domain)))
             pts = _points_in(*layout.world(b), 400, rng)
             want = whole.sample(pts)
             got = amrstitch.Mesh(part).sample(pts)
@@ -179,7 +180,7 @@ def test_plotfile_brick_reader_reads_only_its_region(source, tmp_path):
     for count in (2, 4):
         bricks, _ = split(layout, count)
         for b in bricks:
-            region = b.grown(2, Brick(*layout.domain))
+            region = b.grown(DEFAULT_GHOST, Brick(*layout.domain))
             part, nbytes = read_plotfile_region(path, region)
             _same_hierarchy(part, crop_hierarchy(whole, region))
             _same_hierarchy(load_region(path, region), part)

@@ -7,11 +7,14 @@ render with every camera ray clipped to the brick's world box into a premultipli
 image. Reduce (workers): the k-d tree composites its children with the over operator,
 the nearer one in front (composite.reduce_tree). Only the final image reaches the client.
 
-Why the ghost layer makes the bricks exact: a mesh cell of any level spans at most one
-level-0 cell, and whether it exists, its shape and its corners depend only on hierarchy
-cells within one level-0 cell of it. Every cell that meets a brick is therefore built
-from data within two level-0 cells of the brick, where the cut hierarchy equals the whole
-one; cells the cut changes lie outside the brick and the clip discards them. The clip
+Why one level-0 cell of ghost layer makes the bricks exact: a mesh cell that meets a
+brick has its corners on lattice points (cell centres) less than one level-0 cell from
+the brick, and whether it exists, its shape and its corner values depend only on the
+hierarchy cells holding those points and the finer cells inside them. Brick faces are
+level-0 cell faces, so those cells, of every level, lie inside the brick grown by one
+level-0 cell, where the cut hierarchy equals the whole one; the cells the cut changes
+lie outside the brick and the clip discards them (tests/test_dask_bricks.py checks the
+interpolant inside every brick bit for bit, and that no ghost layer fails). The clip
 cuts each ray at the shared brick faces exactly so that neighbouring bricks' pieces of
 a cell composite to the whole cell (render(clip=...), renderer.*).
 """
@@ -33,7 +36,7 @@ from .composite import over, reduce_tree
 from .kdtree import Brick, Layout, Node, layout_of_hierarchy, split
 from .settings import CameraSpec, Domain, RenderSettings, level_weights, transfer_function
 
-DEFAULT_GHOST = 2  # level-0 cells; see the module docstring
+DEFAULT_GHOST = 1  # level-0 cells; see the module docstring
 
 
 @dataclass(frozen=True)
