@@ -234,3 +234,25 @@ def test_core_and_cli_work_without_dask(tmp_path):
                          env=os.environ.copy(), timeout=120)  # fmt: skip
     assert run.returncode == 1, run.stderr
     assert "pip install 'amrstitch[dask]'" in run.stderr
+
+
+def test_bricked_series_equals_unbricked(tmp_path, client):
+    """--bricks: each step split into bricks over the workers (plotfiles, so each worker
+    reads only its boxes), frames within 1e-6 of the whole-step frames."""
+    steps = [
+        str(amrstitch.write_plotfile(amrstitch.load(p), tmp_path / f"plt{i:05d}"))
+        for i, p in enumerate(series(tmp_path, 2))
+    ]
+    settings = RenderSettings(size=SIZE, range=(1.0, 3.5), samples_per_cell=2)
+    cams = CameraPath(orbit_deg=40.0)
+    whole = render_series(steps, tmp_path / "w", cams, settings, client=client, on_step=None)
+    split = render_series(steps, tmp_path / "b", cams, settings, client=client, bricks=3,
+                          on_step=None)  # fmt: skip
+    here = render_series(steps, tmp_path / "h", cams, settings, workers=0, bricks=2,
+                         on_step=None)  # fmt: skip
+    for w, b, h in zip(whole, split, here, strict=True):
+        ref = read_exr(w["files"][0])
+        assert ref[..., 3].max() > 0.05
+        assert len(b["bricks"]) == 3 and b["name"] == w["name"]
+        np.testing.assert_allclose(read_exr(b["files"][0]), ref, rtol=0, atol=1e-6)
+        np.testing.assert_allclose(read_exr(h["files"][0]), ref, rtol=0, atol=1e-6)

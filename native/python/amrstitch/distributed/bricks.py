@@ -203,9 +203,7 @@ def render_bricked(
     cam = camera.framed(p.domain)
     view = cam.build(settings.size)  # for the view order only
     if workers == 0 and client is None and scheduler is None:
-        parts = [render_brick(p, i, cam, settings) for i in range(len(p.bricks))]
-        image = reduce_tree(p.tree, p.layout, view, lambda i: parts[i], composite_parts)
-        return _image(image), [q["stats"] for q in parts]
+        return render_bricked_here(p, cam, settings, with_stats=True)
     if not isinstance(p.source, str):
         raise TypeError("a Hierarchy in memory cannot go to workers; give its file path")
     from .cluster import dask_client
@@ -216,20 +214,44 @@ def render_bricked(
         return _on_cluster(c, p, cam, view, settings, retries)
 
 
-def _on_cluster(
+def render_bricked_here(
+    p: BrickPlan, cam: CameraSpec, settings: RenderSettings, with_stats: bool = False
+) -> np.ndarray | tuple[np.ndarray, list[dict]]:
+    """Every brick in this process, one after another, composited in view order."""
+    parts = [render_brick(p, i, cam, settings) for i in range(len(p.bricks))]
+    view = cam.build(settings.size)
+    image = _image(reduce_tree(p.tree, p.layout, view, lambda i: parts[i], composite_parts))
+    return (image, [q["stats"] for q in parts]) if with_stats else image
+
+
+@dataclass
+class FrameFutures:
+    """The futures of one bricked frame on a cluster."""
+
+    image: object  # the composited (H, W, 4) image
+    stats: list  # one stats dict per brick
+    held: list  # every future of the frame, kept referenced until it is done
+
+    def cancel(self, client: object) -> None:
+        # All dependents are held, so Dask's cancel cascade stays consistent.
+        client.cancel(self.held)
+
+
+def submit_frame(
     client: object,
     p: BrickPlan,
     cam: CameraSpec,
     view: object,
     settings: RenderSettings,
     retries: int,
-) -> tuple[np.ndarray, list[dict]]:
+) -> FrameFutures:
+    """Submit the bricks of a frame and its compositing tree; nothing waits here."""
     run = uuid.uuid4().hex[:8]
     leaves = [
         client.submit(render_brick, p, i, cam, settings, retries=retries, key=f"brick-{i}-{run}")
         for i in range(len(p.bricks))
     ]
-    held = list(leaves)  # every future stays referenced until the frame is done
+    held = list(leaves)
 
     def combine(front: object, back: object) -> object:
         key = f"over-{len(held) - len(leaves)}-{run}"
@@ -239,12 +261,21 @@ def _on_cluster(
 
     top = reduce_tree(p.tree, p.layout, view, lambda i: leaves[i], combine)
     stats = [client.submit(_stats, f, key=f"stats-{i}-{run}") for i, f in enumerate(leaves)]
-    held += stats
-    image_future = client.submit(_image, top, key=f"image-{run}")
-    held.append(image_future)
+    image = client.submit(_image, top, key=f"image-{run}")
+    return FrameFutures(image, stats, [*held, *stats, image])
+
+
+def _on_cluster(
+    client: object,
+    p: BrickPlan,
+    cam: CameraSpec,
+    view: object,
+    settings: RenderSettings,
+    retries: int,
+) -> tuple[np.ndarray, list[dict]]:
+    frame = submit_frame(client, p, cam, view, settings, retries)
     try:
-        return image_future.result(), client.gather(stats)
+        return frame.image.result(), client.gather(frame.stats)
     except BaseException:
-        # Stop what still runs; all dependents are held, so the cancel cascade is clean.
-        client.cancel(held)
+        frame.cancel(client)  # stop what still runs
         raise

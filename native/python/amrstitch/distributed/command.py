@@ -38,6 +38,14 @@ def add_series_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--samples-per-cell", type=int, default=4)
     s.add_argument("--mapping", choices=("linear", "exact"), default="exact")
     s.add_argument("--threads", type=int, default=0, help="native threads per step (0: auto)")
+    s.add_argument(
+        "--bricks",
+        type=int,
+        default=1,
+        help="split every step into this many spatial bricks over the workers, composited "
+        "in view order (for steps too large for one worker; plotfiles read only each "
+        "brick's boxes)",
+    )
 
 
 def series_command(args: argparse.Namespace) -> int:
@@ -83,6 +91,7 @@ def series_command(args: argparse.Namespace) -> int:
             retries=args.retries,
             timeout=args.timeout,
             skip_existing=args.skip_existing,
+            bricks=args.bricks,
         )
     except SchedulerUnreachable as e:
         print(f"amrstitch: error: {e}", file=sys.stderr)

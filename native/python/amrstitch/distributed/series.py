@@ -10,12 +10,14 @@ scheduler; one that raises is retried `retries` times.
 
 from __future__ import annotations
 
+import math
 import os
 import socket
 import sys
 import time
 import uuid
 from collections.abc import Callable, Iterable, Sequence
+from dataclasses import replace
 
 from .cluster import dask_client, require_distributed
 from .settings import CameraPath, Domain, RenderSettings, domain_of, level_weights
@@ -122,6 +124,7 @@ def render_series(
     retries: int = 2,
     timeout: float = 10.0,
     skip_existing: bool = False,
+    bricks: int = 1,
     on_step: Callable[[dict, int, int], None] | None = print_progress,
 ) -> list[dict]:
     """Render every step of a series; returns one result dict per step, in step order.
@@ -133,24 +136,29 @@ def render_series(
     Where it runs: `client` (an existing distributed.Client), else `scheduler` (an
     address), else a LocalCluster of `workers` processes started and closed here;
     workers=0 renders serially in this process without Dask (the reference the
-    distributed frames equal bit for bit). Failed steps raise SeriesError at the end,
-    after every other frame is written.
+    distributed frames equal bit for bit). bricks > 1 splits every step into that many
+    bricks over the workers (bricks.py; for frames too large for one worker), the
+    composite written by a worker. Failed steps raise SeriesError at the end, after
+    every other frame is written.
     """
     steps = expand_steps([inputs] if isinstance(inputs, (str, os.PathLike)) else inputs)
     cameras = cameras or CameraPath()
     settings = settings or RenderSettings()
     out = os.fspath(out_dir)
     os.makedirs(out, exist_ok=True)
+    if bricks < 1:
+        raise ValueError(f"bricks {bricks} must be >= 1")
+    run = _bricked if bricks > 1 else _distributed
     if workers == 0 and client is None and scheduler is None:
-        return _serial(steps, out, cameras, settings, skip_existing, on_step)
+        return _serial(steps, out, cameras, settings, skip_existing, on_step, bricks)
     if client is not None:
-        return _distributed(client, steps, out, cameras, settings, retries, skip_existing, on_step)
+        return run(client, steps, out, cameras, settings, retries, skip_existing, on_step, bricks)
     if scheduler is None and settings.threads == 0:
         # Share this machine's cores between the local workers' native thread pools.
         n = workers if workers else max(1, (os.cpu_count() or 2) // 2)
         settings = _with_threads(settings, max(1, (os.cpu_count() or 1) // n))
     with dask_client(scheduler, workers, timeout=timeout) as c:
-        return _distributed(c, steps, out, cameras, settings, retries, skip_existing, on_step)
+        return run(c, steps, out, cameras, settings, retries, skip_existing, on_step, bricks)
 
 
 def _with_threads(settings: RenderSettings, threads: int) -> RenderSettings:
@@ -164,12 +172,21 @@ def _serial(
     settings: RenderSettings,
     skip_existing: bool,
     on_step: Callable | None,
+    bricks: int = 1,
 ) -> list[dict]:
     domain = describe_step(steps[0], settings)
     results, failures = [], {}
     for i, step in enumerate(steps):
         try:
-            r = render_step(step, out, i, len(steps), cameras, settings, domain, skip_existing)
+            if bricks > 1:
+                from .bricks import plan, render_bricked_here
+
+                p = replace(plan(step, bricks, field=settings.field,
+                                 max_level=settings.max_level), domain=domain)  # fmt: skip
+                cam = cameras.at(i, len(steps), domain)
+                r = write_bricked(render_bricked_here(p, cam, settings), [], step, out, i)
+            else:
+                r = render_step(step, out, i, len(steps), cameras, settings, domain, skip_existing)
         except Exception as e:  # noqa: BLE001 - reported per step, like the Dask path
             failures[step] = f"{type(e).__name__}: {e}"
             continue
@@ -190,6 +207,7 @@ def _distributed(
     retries: int,
     skip_existing: bool,
     on_step: Callable | None,
+    bricks: int = 1,
 ) -> list[dict]:
     dd = require_distributed()
     run = uuid.uuid4().hex[:8]
@@ -224,6 +242,74 @@ def _distributed(
                 on_step(r, len(results), len(steps))
     except BaseException:  # Ctrl-C or a lost client: stop the steps not yet done
         client.cancel([f for f in futures if not f.done()])
+        raise
+    if failures:
+        raise SeriesError(failures, len(results))
+    return [results[s] for s in steps]
+
+
+def write_bricked(image: object, stats: list[dict], step: str, out_dir: str, index: int) -> dict:
+    """Write a composited frame (runs on a worker) and sum up its bricks' work."""
+    from ..cli import write_pass
+
+    name = frame_name(step)
+    os.makedirs(out_dir, exist_ok=True)
+    files = write_pass(image, os.path.join(out_dir, name))
+    total = {k: max((st[k] for st in stats), default=0.0) for k in ("load_s", "mesh_s", "render_s")}
+    return {"index": index, "step": step, "name": name, "files": files, "skipped": False,
+            "host": socket.gethostname(), "pid": os.getpid(), "bricks": stats, **total}  # fmt: skip
+
+
+def _bricked(
+    client: object,
+    steps: Sequence[str],
+    out: str,
+    cameras: CameraPath,
+    settings: RenderSettings,
+    retries: int,
+    skip_existing: bool,
+    on_step: Callable | None,
+    bricks: int = 1,
+) -> list[dict]:
+    """Every step split into bricks; all steps' graphs are submitted at once."""
+    from .bricks import plan, submit_frame
+
+    dd = require_distributed()
+    plans = client.gather(
+        [client.submit(plan, s, bricks, field=settings.field, max_level=settings.max_level,
+                       pure=False) for s in steps]
+    )  # fmt: skip
+    domain = plans[0].domain  # from the headers: no step is loaded whole for it
+    if settings.range is None and not all(map(math.isfinite, domain.value_range)):
+        domain = client.submit(describe_step, steps[0], settings, pure=False).result()
+    frames, writes, results = [], {}, {}
+    for i, (step, p) in enumerate(zip(steps, plans, strict=True)):
+        stem = os.path.join(out, frame_name(step))
+        if skip_existing and all(os.path.exists(stem + ext) for ext in (".exr", ".png")):
+            results[step] = {"index": i, "step": step, "name": frame_name(step),
+                             "files": [stem + ".exr", stem + ".png"], "skipped": True}  # fmt: skip
+            continue
+        cam = cameras.at(i, len(steps), domain)
+        frame = submit_frame(client, replace(p, domain=domain), cam, cam.build(settings.size),
+                             settings, retries)  # fmt: skip
+        frames.append(frame)
+        w = client.submit(write_bricked, frame.image, frame.stats, step, out, i, pure=False)
+        writes[w] = step
+    failures = {}
+    try:
+        for f in dd.as_completed(list(writes)):
+            step = writes[f]
+            if f.status == "error":
+                exc = f.exception()
+                failures[step] = f"{type(exc).__name__}: {exc}"
+                continue
+            results[step] = f.result()
+            if on_step:
+                on_step(results[step], len(results), len(steps))
+    except BaseException:
+        client.cancel(list(writes))
+        for frame in frames:
+            frame.cancel(client)
         raise
     if failures:
         raise SeriesError(failures, len(results))
