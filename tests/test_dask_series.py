@@ -27,6 +27,7 @@ from amrstitch.distributed import (
     RenderSettings,
     SchedulerUnreachable,
     SeriesError,
+    expand_steps,
     load_camera_path,
     render_series,
 )
@@ -256,3 +257,20 @@ def test_bricked_series_equals_unbricked(tmp_path, client):
         assert len(b["bricks"]) == 3 and b["name"] == w["name"]
         np.testing.assert_allclose(read_exr(b["files"][0]), ref, rtol=0, atol=1e-6)
         np.testing.assert_allclose(read_exr(h["files"][0]), ref, rtol=0, atol=1e-6)
+
+
+def test_steps_from_globs_folders_and_series(tmp_path):
+    steps = series(tmp_path, 3)
+    (tmp_path / "notes.txt").write_text("not a step")
+    assert expand_steps([str(tmp_path / "step*")]) == steps
+    assert expand_steps([str(tmp_path)]) == steps  # a folder: the series in it
+    assert expand_steps([steps[1]], whole_series=True) == steps
+    assert expand_steps([steps[2], steps[0], steps[2]]) == [steps[2], steps[0]]  # order kept
+    claw = expand_steps([str(CLAW / "fort.*")])  # fort.t and fort.q of a frame: one step
+    assert [Path(p).name for p in claw] == ["fort.q0000", "fort.q0003"]
+    with pytest.raises(FileNotFoundError, match="matches no AMR step"):
+        expand_steps([str(tmp_path / "*.txt")])
+    with pytest.raises(ValueError, match="unknown format"):
+        expand_steps([str(tmp_path / "notes.txt")])
+    with pytest.raises(FileNotFoundError, match="no such file"):
+        expand_steps([str(tmp_path / "missing.npz")])

@@ -10,7 +10,12 @@ HELP = "render every step of a series over Dask workers (pip install 'amrstitch[
 
 def add_series_parser(sub: argparse._SubParsersAction) -> None:
     s = sub.add_parser("render-series", help=HELP, description=HELP)
-    s.add_argument("inputs", nargs="+", help="step files/folders and/or quoted globs")
+    s.add_argument("inputs", nargs="+", help="steps, quoted globs, or folders holding a series")
+    s.add_argument(
+        "--all-steps",
+        action="store_true",
+        help="each step given stands for its whole numbered series (pltNNNNN, fort.qNNNN, .npz)",
+    )
     s.add_argument("--out", required=True, help="output folder (one <step>.exr/.png each)")
     where = s.add_mutually_exclusive_group()
     where.add_argument("--scheduler", help="address of a running Dask scheduler")
@@ -92,6 +97,7 @@ def series_command(args: argparse.Namespace) -> int:
             timeout=args.timeout,
             skip_existing=args.skip_existing,
             bricks=args.bricks,
+            whole_series=args.all_steps,
         )
     except SchedulerUnreachable as e:
         print(f"amrstitch: error: {e}", file=sys.stderr)

@@ -125,11 +125,13 @@ def render_series(
     timeout: float = 10.0,
     skip_existing: bool = False,
     bricks: int = 1,
+    whole_series: bool = False,
     on_step: Callable[[dict, int, int], None] | None = print_progress,
 ) -> list[dict]:
     """Render every step of a series; returns one result dict per step, in step order.
 
-    inputs: step paths and/or globs (a glob's matches in numeric order). out_dir: where
+    inputs: step paths, globs, folders holding a series (steps.expand_steps; with
+    whole_series each step stands for its whole series). out_dir: where
     `<frame>.exr/.png` go (frame = the step's name, as `python -m amrstitch render`
     names its final image). cameras: one camera, a list, keyframes or an orbit
     (default: framed on the first step). settings: field, transfer function, quality.
@@ -141,7 +143,9 @@ def render_series(
     composite written by a worker. Failed steps raise SeriesError at the end, after
     every other frame is written.
     """
-    steps = expand_steps([inputs] if isinstance(inputs, (str, os.PathLike)) else inputs)
+    if isinstance(inputs, (str, os.PathLike)):
+        inputs = [inputs]
+    steps = expand_steps(inputs, whole_series)
     cameras = cameras or CameraPath()
     settings = settings or RenderSettings()
     out = os.fspath(out_dir)

@@ -1,7 +1,13 @@
-"""The steps of a series from file names and globs, and the frame name of each step.
+"""The steps of a series from paths and globs, and the frame name of each step.
 
-Kept minimal on purpose: explicit paths keep their order, each glob's matches are sorted
-by the numbers in their names (plt00100 after plt00020, fort.q0010 after fort.q0009).
+An input is one of:
+- a step (plotfile folder or Header, fort.q/t/bNNNN, .npz): that step;
+- a glob (quote it for the shell): its matches that are AMR data, by number;
+- a folder that is not a plotfile: every step of the series found in it
+  (amrstitch.series.discover: pltNNNNN folders, fort.qNNNN frames, numbered .npz);
+and with ``whole_series`` every step input stands for its whole series.
+Steps are known by their canonical path (a plotfile's folder, an AMRClaw frame's fort.q
+file), so fort.t0003 and fort.q0003 are one step; repeats are dropped.
 """
 
 from __future__ import annotations
@@ -12,7 +18,10 @@ import re
 from collections.abc import Iterable
 from pathlib import Path
 
+from .._core import HierarchyError
 from ..cli import file_stem
+from ..io import detect_format
+from ..series import canonical_path, discover
 
 _NUMBERS = re.compile(r"(\d+)")
 
@@ -25,28 +34,56 @@ def _has_magic(s: str) -> bool:
     return any(c in s for c in "*?[")
 
 
-def expand_steps(inputs: Iterable[str | os.PathLike]) -> list[str]:
-    """Paths of the steps: each input is a path, or a glob expanded in numeric order."""
-    steps: list[str] = []
+def _is_step(path: str) -> bool:
+    try:
+        detect_format(path)
+    except HierarchyError:
+        return False
+    return True
+
+
+def _series_in_folder(folder: str) -> list[str]:
+    """Every step of the first series found in a folder (by name order)."""
+    for name in sorted(os.listdir(folder), key=_natural_key):
+        p = os.path.join(folder, name)
+        if _is_step(p):
+            return [s.path for s in discover(p)]
+    raise FileNotFoundError(f"{folder}: holds no plotfile, fort.qNNNN or .npz step")
+
+
+def expand_steps(inputs: Iterable[str | os.PathLike], whole_series: bool = False) -> list[str]:
+    """Paths of the steps, in the order given (globs and series by number)."""
+    found: list[str] = []
     for item in inputs:
         s = os.fspath(item)
         if _has_magic(s):
-            found = sorted(glob.glob(s), key=_natural_key)
-            if not found:
-                raise FileNotFoundError(f"{s}: the pattern matches no file or folder")
-            steps += found
+            matches = [m for m in sorted(glob.glob(s), key=_natural_key) if _is_step(m)]
+            if not matches:
+                raise FileNotFoundError(f"{s}: the pattern matches no AMR step")
+            found += matches
+        elif not os.path.exists(s):
+            raise FileNotFoundError(f"{s}: no such file or folder")
+        elif os.path.isdir(s) and not os.path.isfile(os.path.join(s, "Header")):
+            found += _series_in_folder(s)
+        elif whole_series:
+            found += [step.path for step in discover(s)]
         else:
-            if not os.path.exists(s):
-                raise FileNotFoundError(f"{s}: no such file or folder")
-            steps.append(s)
+            detect_format(s)  # a clear error for a file that is no AMR data
+            found.append(s)
+    steps, seen_paths = [], set()
+    for p in found:
+        key = canonical_path(p)
+        if key not in seen_paths:
+            seen_paths.add(key)
+            steps.append(str(key) if key.name.startswith("fort.") else p)
     if not steps:
         raise ValueError("no steps given")
-    names = [frame_name(p) for p in steps]
-    seen: dict[str, str] = {}
-    for p, n in zip(steps, names, strict=True):
-        if n in seen:
-            raise ValueError(f"{seen[n]} and {p} would both write frame {n!r}; rename one")
-        seen[n] = p
+    names: dict[str, str] = {}
+    for p in steps:
+        n = frame_name(p)
+        if n in names:
+            raise ValueError(f"{names[n]} and {p} would both write frame {n!r}; rename one")
+        names[n] = p
     return steps
 
 
