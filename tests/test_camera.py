@@ -131,3 +131,41 @@ def test_bad_cameras_raise():
         amrstitch.Camera.look_at((0, 0, 1), (0, 0, 0), (0, 1, 0), 0, 8, 8)
     with pytest.raises(ValueError):
         amrstitch.Camera.from_matrices(np.zeros((4, 4)), np.eye(4), 8, 8)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (((0, 0, 0), (np.inf, 0, 0), (0, 0, 1)), "target must be finite"),
+        (((0, 0, 0), (1, 0, 0), (np.nan, 0, 1)), "up must be finite"),
+        (((np.nan, 0, 0), (1, 0, 0), (0, 0, 1)), "eye must be finite"),
+        (((0, 0, 0), (0, 0, 0), (0, 0, 1)), "target equals eye"),
+        (((0, 0, 0), (1, 0, 0), (2, 0, 0)), "up is parallel to the view direction"),
+        (((0, 0, 0), (1, 0, 0), (0, 0, 0)), "up is zero"),
+        (((-1.7e308, 0, 0), (1.7e308, 0, 0), (0, 0, 1)), "differences must not overflow"),
+    ],
+)
+def test_camera_messages_say_what_is_wrong(args, message):
+    with pytest.raises(ValueError, match=message):
+        amrstitch.Camera.look_at(*args, 40, 8, 8)
+
+
+@pytest.mark.parametrize("scale", [1e155, 1e200, 1e-200])
+def test_look_at_with_huge_or_tiny_coordinates(scale):
+    # |v|^2 used to overflow beyond 1e154 ("target equals eye"); normalising by the
+    # largest component first keeps such cameras valid.
+    cam = amrstitch.Camera.look_at((0, 0, 3 * scale), (0, 0, 2 * scale), (0, 1, 0), 40, 9, 9)
+    o, d, tmin, tmax = cam.ray(4, 4)
+    np.testing.assert_allclose(d, [0, 0, -1], atol=1e-15)
+    assert o[2] == 3 * scale
+
+
+def test_non_finite_projection_matrix_says_so():
+    proj = np.eye(4)
+    proj[2, 2] = np.nan
+    with pytest.raises(ValueError, match="projection has non-finite entries"):
+        amrstitch.Camera.from_matrices(np.eye(4), proj, 8, 8)
+    with pytest.raises(ValueError, match="world_to_camera has non-finite entries"):
+        w = np.eye(4)
+        w[0, 3] = np.inf
+        amrstitch.Camera.from_matrices(w, np.eye(4), 8, 8)

@@ -423,3 +423,183 @@ def test_corrupt_npz(tmp_path, case):
     mutate, patterns = NPZ_CASES[case]
     mutate(path)
     expect_error(path, patterns)
+
+
+# ------------------------------------------- issue 12: clear errors, never a hang
+
+
+def float32_claim(p):
+    """The FAB header says float32, the data after it is float64 (plt_eb_3d-like)."""
+    data = (p / D10).read_bytes()
+    old = b"((8, (64 11 52 0 1 12 0 1023)),(8, (8 7 6 5 4 3 2 1)))"
+    assert old in data
+    (p / D10).write_bytes(data.replace(old, b"((8, (32 8 23 0 1 9 0 127)),(4, (4 3 2 1)))", 1))
+
+
+def pad_cell_h(p, nbytes=64 << 20):
+    with open(p / L1, "ab") as f:
+        f.write(b"\n" * nbytes)
+
+
+def dir_for_data(p):
+    (p / "Level_1" / "Cell_D_00001").unlink()
+    (p / "Level_1" / "Cell_D_00001").mkdir()
+
+
+ISSUE12_PLOTFILE = {
+    "fab claims float32 over float64 data": (
+        float32_claim,
+        [
+            r"plt: level 1 box 0 \(4,4,4\)-\(7,11,11\): the FAB header in Cell_D_00000 claims "
+            r"float32, but .* twice that: the data is float64"
+        ],
+    ),
+    "fab byte order claims big-endian": (
+        lambda p: edit_bytes(p / D10, b"(8 7 6 5 4 3 2 1)", b"(1 2 3 4 5 6 7 8)"),
+        [
+            r"plt: level 1 box 0 .*values in Cell_D_00000 span .* but Cell_H records "
+            r"\[.*\] for this box: the FAB header's real format or byte order"
+        ],
+    ),
+    "cell_h box index beyond 2^60": (
+        lambda p: edit(p / L1, "((4,4,4) (7,11,11)", "((4,4,4) (99999999999999999999999,11,11)"),
+        [r"Level_1/Cell_H: line 6: box 0 has indices beyond 2\^60"],
+    ),
+    "header domain beyond 2^60": (
+        lambda p: edit(
+            p / H, "((0,0,0) (7,7,7) (0,0,0))", "((0,0,0) (7,7,9223372036854775808) (0,0,0))"
+        ),
+        [r"Header: line \d+: domain has indices beyond 2\^60"],
+    ),
+    "cell_h padded with 64 MB of lines": (
+        pad_cell_h,
+        [r"Level_1/Cell_H: header file is \d+ bytes, more than the \d+ it can need"],
+    ),
+    "data file is a directory": (
+        dir_for_data,
+        [r"Level_1/Cell_D_00001: is a directory, expected a file"],
+    ),
+    "header is a directory": (
+        lambda p: (p / H).unlink() or (p / H).mkdir(),
+        [r"plt: folder without a plotfile Header|Header: is a directory"],
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(ISSUE12_PLOTFILE))
+def test_corrupt_plotfile_issue12(tmp_path, case):
+    path = good_plotfile(tmp_path)
+    assert amrstitch.load(path).num_levels == 2
+    mutate, patterns = ISSUE12_PLOTFILE[case]
+    mutate(path)
+    expect_error(path, patterns)
+
+
+ISSUE12_CLAW = {
+    "fort.q is a directory": (
+        lambda d: (d / Q).unlink() or (d / Q).mkdir(),
+        [r"fort\.q0001: is a directory, expected a file"],
+    ),
+    "fort.q corner at 1e308": (
+        lambda d: edit(d / Q, "2.0000000000000000E+00    xlow", "1.0000000000000000E+308    xlow"),
+        [r"fort\.q0001: level 1 box 1 \(grid_number 3\): corner .* beyond 2\^60"],
+    ),
+    "fort.q grid of 2^40 cells": (
+        lambda d: edit(d / Q, "     8                 mx", "1099511627776                 mx"),
+        [r"grid 0 .*implausible header"],
+    ),
+    "fort.t is a directory": (
+        lambda d: (d / T).unlink() or (d / T).mkdir(),
+        [r"fort\.t0001: is a directory"],
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(ISSUE12_CLAW))
+def test_corrupt_amrclaw_issue12(tmp_path, case):
+    qpath = good_frame(tmp_path)
+    mutate, patterns = ISSUE12_CLAW[case]
+    mutate(tmp_path)
+    expect_error(qpath, patterns)
+
+
+def garbage_npy_header(path, header):
+    """Rewrite the 'boxes' member with a raw .npy header text."""
+    with np.load(path) as z:
+        keep = {k: z[k] for k in z.files if k != "boxes"}
+    with zipfile.ZipFile(path, "w") as zf:
+        for k, v in keep.items():
+            buf = io.BytesIO()
+            np.lib.format.write_array(buf, v)
+            zf.writestr(k + ".npy", buf.getvalue())
+        text = header.ljust(118) + b"\n"
+        zf.writestr("boxes.npy", b"\x93NUMPY\x01\x00" + len(text).to_bytes(2, "little") + text)
+
+
+ISSUE12_NPZ = {
+    "level stored as uint64 above 2^63": (
+        lambda p: rewrite_npz(p, levels=lambda v: np.where(v == 1, 2**63 + 1, v).astype("u8")),
+        [r"h\.npz: array 'levels' entry \(\d\,\) = 9223372036854775809 is out of range \[0, 63\]"],
+    ),
+    "boxes stored as uint64 near 2^64": (
+        lambda p: rewrite_npz(p, boxes=lambda b: b.astype("u8") + np.uint64(2**64 - 100)),
+        [r"array 'boxes' entry .* is out of range"],
+    ),
+    "negative ratio": (
+        lambda p: rewrite_npz(p, ratios=np.array([-2])),
+        [r"array 'ratios' entry \(0,\) = -2 is out of range"],
+    ),
+    "npy header unterminated tuple": (
+        lambda p: garbage_npy_header(p, b"{'descr': '<i8', 'fortran_order': False, 'shape': (3,"),
+        [r"h\.npz: corrupt \.npz archive"],
+    ),
+    "npy header not a literal": (
+        lambda p: garbage_npy_header(p, b"{'descr': '<i8', 'fortran_order': False, 'shape': x}"),
+        [r"h\.npz: corrupt \.npz archive"],
+    ),
+    "npy header strange dtype": (
+        lambda p: garbage_npy_header(
+            p, b"{'descr': [('a', '<i8', (2**70,))], 'fortran_order': False, 'shape': (3,)}"
+        ),
+        [r"h\.npz: corrupt \.npz archive"],
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(ISSUE12_NPZ))
+def test_corrupt_npz_issue12(tmp_path, case):
+    path = good_npz(tmp_path)
+    mutate, patterns = ISSUE12_NPZ[case]
+    mutate(path)
+    expect_error(path, patterns)
+
+
+@pytest.mark.parametrize("which", ["Cell_H", "Header", "fort.q", "npz"])
+def test_fifo_in_place_of_a_file_does_not_hang(tmp_path, which):
+    # Reading a FIFO blocks until a writer appears: the readers must refuse non-regular
+    # files. A subprocess with a timeout turns a regression into a failure, not a hang.
+    import os
+    import subprocess
+    import sys
+
+    if which in ("Cell_H", "Header"):
+        plt = good_plotfile(tmp_path)
+        target, load = (plt / L1 if which == "Cell_H" else plt / H), plt
+    elif which == "fort.q":
+        load = good_frame(tmp_path)
+        target = load
+    else:
+        load = good_npz(tmp_path)
+        target = load
+    target.unlink()
+    os.mkfifo(target)
+    code = (
+        "import amrstitch\n"
+        "try:\n"
+        f"    amrstitch.load({str(load)!r})\n"
+        "except amrstitch.HierarchyError as e:\n"
+        "    print(e)\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert "is not a regular file (a FIFO, device or socket?)" in proc.stdout, proc.stdout

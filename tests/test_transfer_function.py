@@ -78,3 +78,39 @@ def test_bad_tables_raise():
         amrstitch.TransferFunction(RGBA, 0, 1, scale="log")
     with pytest.raises(ValueError):
         amrstitch.TransferFunction(RGBA, 0, 1, scale="sqrt")
+
+
+@pytest.mark.parametrize("vmin, vmax", [(0.0, 1e-310), (-1.7e308, 1.7e308), (1e-320, 3e-320)])
+def test_spans_that_under_or_overflow_still_map_onto_the_table(vmin, vmax):
+    # These used to map every value to entry 0 (the table's scale was 0 or inf).
+    tf = amrstitch.TransferFunction(RGBA, vmin, vmax)
+    mid = vmin / 2 + vmax / 2
+    out = tf(np.array([vmin, mid, vmax, vmin / 4 + 3 * (vmax / 4)]))
+    np.testing.assert_allclose(out[0], RGBA[0], atol=1e-12)
+    np.testing.assert_allclose(out[1], RGBA[1], atol=1e-6)
+    np.testing.assert_allclose(out[2], RGBA[2], atol=1e-12)
+    np.testing.assert_allclose(out[3], 0.5 * RGBA[1] + 0.5 * RGBA[2], atol=1e-6)
+
+
+def test_colours_beyond_float32_are_refused():
+    big = np.array([[1e39, 0.0, 0.0, 0.5], [1.0, 1.0, 1.0, 0.5]])
+    with pytest.raises(ValueError, match=r"colour of entry 0 is above 1e38"):
+        amrstitch.TransferFunction(big, 0.0, 1.0)
+    ok = amrstitch.TransferFunction(np.array([[1e38, 0.0, 0.0, 1.0]] * 2), 0.0, 1.0)
+    assert ok(np.array([0.5]))[0, 0] == 1e38
+
+
+@pytest.mark.parametrize("s", [2.0, 3.0, 7.5, 1e6])
+def test_full_saturation_never_goes_negative(s):
+    rng = np.random.default_rng(4)
+    rgba = np.column_stack([rng.random((64, 3)), np.full(64, 0.5)])
+    tf = amrstitch.TransferFunction(rgba, 0.0, 1.0)
+    values = np.linspace(0, 1, 4001)
+    out = tf(values, saturation=s)
+    assert out[:, :3].min() >= 0.0
+    # Where the saturation reaches 1 the smallest channel is 0 (up to rounding).
+    plain = tf(values)[:, :3]
+    sat = 1 - plain.min(axis=1) / plain.max(axis=1)
+    full = sat * s >= 1
+    assert full.sum() > 100
+    assert (out[full, :3].min(axis=1) < 1e-12).all()

@@ -2,6 +2,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <cstdint>
 #include <sstream>
 
 #include "bindings/bindings.h"
@@ -18,14 +19,26 @@ Vec3 three(const py::object& obj, const char* what) {
         const double v = obj.cast<double>();
         return {v, v, v};
     }
-    auto v = obj.cast<std::vector<double>>();
+    std::vector<double> v;
+    try {
+        v = obj.cast<std::vector<double>>();
+    } catch (const py::cast_error&) {
+        throw HierarchyError(std::string(what) + " must be a number or three numbers");
+    }
     if (v.size() != 3) throw HierarchyError(std::string(what) + " must have one or three values");
     return {v[0], v[1], v[2]};
 }
 
-Index3 index3(const py::handle& obj) {
-    auto v = obj.cast<std::vector<int64_t>>();
-    if (v.size() != 3) throw HierarchyError("box corners must have three indices");
+// Three integer indices; `where` names the box in the error.
+Index3 index3(const py::handle& obj, const std::string& where) {
+    std::vector<int64_t> v;
+    try {
+        v = obj.cast<std::vector<int64_t>>();
+    } catch (const py::cast_error&) {
+        throw HierarchyError(where + ": corner " + py::repr(obj).cast<std::string>() +
+                             " is not three integers within int64");
+    }
+    if (v.size() != 3) throw HierarchyError(where + ": box corners must have three indices");
     return {v[0], v[1], v[2]};
 }
 
@@ -58,25 +71,43 @@ std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::objec
     if (!domain.is_none()) {
         auto d = domain.cast<py::sequence>();
         if (d.size() != 2) throw HierarchyError(source + ": domain must be (lo, hi)");
-        domain0 = {index3(d[0]), index3(d[1])};
+        domain0 = {index3(d[0], source + ": domain"), index3(d[1], source + ": domain")};
     }
     HierarchyBuilder builder(three(origin, "origin"), three(dx0, "dx0"),
                              integer_ratios(ratios, source), domain0, info);
     std::vector<int> per_level;
     for (const py::handle& item : boxes) {
+        if (!py::isinstance<py::sequence>(item) || py::len(item) != 4) {
+            throw HierarchyError(source + ": each box is (level, lo, hi, array)");
+        }
         auto t = item.cast<py::sequence>();
-        if (t.size() != 4) throw HierarchyError(source + ": each box is (level, lo, hi, array)");
-        const int level = t[0].cast<int>();
+        int level = -1;
+        try {
+            level = t[0].cast<int>();
+        } catch (const py::cast_error&) {
+            throw HierarchyError(source + ": box level " + py::repr(t[0]).cast<std::string>() +
+                                 " is not an integer");
+        }
         if (level < 0 || level > 64) {
             throw HierarchyError(source + ": level " + std::to_string(level) + " out of range");
         }
         if (per_level.size() <= static_cast<size_t>(level)) per_level.resize(level + 1, 0);
         const int index = per_level[static_cast<size_t>(level)]++;
-        const IndexBox box{index3(t[1]), index3(t[2])};
-        auto arr = py::array_t<double, py::array::forcecast>::ensure(t[3]);
+        const std::string at =
+            source + ": level " + std::to_string(level) + " box " + std::to_string(index);
+        const IndexBox box{index3(t[1], at), index3(t[2], at)};
+        py::array_t<double, py::array::forcecast> arr =
+            py::array_t<double, py::array::forcecast>::ensure(t[3]);
         std::ostringstream where;
         where << source << ": level " << level << " box " << index << " " << to_string(box);
         if (!arr) throw HierarchyError(where.str() + ": data is not a numeric array");
+        for (int a = 0; a < 3; ++a) {
+            // Before anything computes extents, which could overflow near the int64 limits.
+            if (box.lo[a] < -kMaxIndex || box.lo[a] > kMaxIndex || box.hi[a] < -kMaxIndex ||
+                box.hi[a] > kMaxIndex) {
+                throw HierarchyError(where.str() + ": indices beyond +-2^60 are not supported");
+            }
+        }
         if (box.empty()) throw HierarchyError(where.str() + ": empty box (hi < lo)");
         if (arr.ndim() != 3 || arr.shape(0) != box.extent(0) || arr.shape(1) != box.extent(1) ||
             arr.shape(2) != box.extent(2)) {
@@ -86,6 +117,21 @@ std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::objec
             s << ") does not match the box (" << box.extent(0) << ", " << box.extent(1) << ", "
               << box.extent(2) << ")";
             throw HierarchyError(s.str());
+        }
+        // Element strides must be whole doubles (a field of a packed structured array
+        // is not, nor is a misaligned view): copy such arrays into a C-ordered one.
+        const auto aligned = [&] {
+            if (reinterpret_cast<uintptr_t>(arr.data()) % alignof(double) != 0) return false;
+            for (int d = 0; d < 3; ++d) {
+                if (arr.strides(d) % static_cast<py::ssize_t>(sizeof(double)) != 0) return false;
+            }
+            return true;
+        };
+        if (!aligned()) {
+            arr = py::array_t < double,
+            py::array::c_style |
+                py::array::forcecast >
+                    ::ensure(py::module_::import("numpy").attr("ascontiguousarray")(arr));
         }
         const Index3 strides{arr.strides(0) / static_cast<py::ssize_t>(sizeof(double)),
                              arr.strides(1) / static_cast<py::ssize_t>(sizeof(double)),
@@ -146,13 +192,13 @@ NaN values mean "no data" (rendered transparent); infinities are rejected.
                                })
         .def_property_readonly("origin",
                                [](const Hierarchy& h) {
-                                   const Vec3& o = h.origin();
+                                   const Vec3& o = h.world_origin();
                                    return py::make_tuple(o[0], o[1], o[2]);
                                })
         .def(
             "dx",
             [](const Hierarchy& h, int l) {
-                const Vec3& d = h.level(checked_level(h, l)).dx;
+                const Vec3& d = h.level(checked_level(h, l)).world_dx;
                 return py::make_tuple(d[0], d[1], d[2]);
             },
             py::arg("level"))

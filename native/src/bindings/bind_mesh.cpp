@@ -47,6 +47,9 @@ Regular dual cells are kept implicit per box; stitch and border cells are stored
 eight vertex references. The interpolant is continuous across every level boundary.
 )doc")
         .def(py::init([](std::shared_ptr<Hierarchy> h, py::object max_level) {
+                 if (!h)
+                     throw py::type_error(
+                         "Mesh: hierarchy must be an amrstitch.Hierarchy, not None");
                  const int ml = max_level.is_none() ? -1 : max_level.cast<int>();
                  py::gil_scoped_release release;
                  return std::make_shared<Mesh>(h, ml);
@@ -56,14 +59,17 @@ eight vertex references. The interpolant is continuous across every level bounda
         .def(
             "sample",
             [](const Mesh& mesh, const PointArray& pts) {
-                return map_points<double>(pts, [&](const Vec3& p) { return mesh.sample(p); });
+                const Hierarchy& h = mesh.hierarchy();
+                return map_points<double>(
+                    pts, [&](const Vec3& p) { return mesh.sample(h.to_frame(p)); });
             },
             py::arg("points"), "Interpolated values at (N, 3) world points; NaN outside.")
         .def(
             "containing_cells",
             [](const Mesh& mesh, const PointArray& pts) {
-                return map_points<int32_t>(pts,
-                                           [&](const Vec3& p) { return mesh.containing_cells(p); });
+                const Hierarchy& h = mesh.hierarchy();
+                return map_points<int32_t>(
+                    pts, [&](const Vec3& p) { return mesh.containing_cells(h.to_frame(p)); });
             },
             py::arg("points"), "How many cells of the mesh hold each point (tiling check).")
         .def("cell_counts",
@@ -79,7 +85,13 @@ eight vertex references. The interpolant is continuous across every level bounda
                  d["folded_cubes_split"] = c.folded_cubes_split;
                  return d;
              })
-        .def("volume", &Mesh::volume, py::call_guard<py::gil_scoped_release>())
+        .def(
+            "volume",
+            [](const Mesh& mesh) {
+                const double s = mesh.hierarchy().frame_scale();
+                return mesh.volume() * s * s * s;
+            },
+            py::call_guard<py::gil_scoped_release>(), "Volume of the complete mesh (world units).")
         .def(
             "jacobian_range",
             [](const Mesh& mesh, bool boundary) {
@@ -107,10 +119,11 @@ eight vertex references. The interpolant is continuous across every level bounda
                     const ExplicitCell& c = cells[static_cast<size_t>(i)];
                     const CellCorners cc = mesh.corners(c);
                     const Index3 cube = mesh.cube_of(c);
-                    for (py::ssize_t k = 0; k < 8; ++k)
-                        for (py::ssize_t a = 0; a < 3; ++a)
-                            p(i, k, a) =
-                                cc.position[static_cast<size_t>(k)][static_cast<size_t>(a)];
+                    for (py::ssize_t k = 0; k < 8; ++k) {
+                        const Vec3 w =
+                            mesh.hierarchy().to_world(cc.position[static_cast<size_t>(k)]);
+                        for (py::ssize_t a = 0; a < 3; ++a) p(i, k, a) = w[static_cast<size_t>(a)];
+                    }
                     q(i, 0) = c.level;
                     q(i, 1) = static_cast<int64_t>(c.shape);
                     q(i, 2) = c.split();

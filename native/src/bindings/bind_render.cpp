@@ -4,6 +4,7 @@
 #include <memory>
 
 #include "bindings/bindings.h"
+#include "bindings/interruptible.h"
 #include "core/renderer.h"
 
 namespace py = pybind11;
@@ -110,11 +111,10 @@ and `cancelled` is True.
                 if (index < 0 || index >= r.num_passes()) {
                     throw py::index_error("pass index out of range");
                 }
-                PassResult res;
-                {
-                    py::gil_scoped_release release;
-                    res = r.render_pass(index, control.get());
-                }
+                // Ctrl-C cancels the pass and raises KeyboardInterrupt (interruptible.h).
+                if (!control) control = std::make_shared<RenderControl>();
+                PassResult res = run_interruptible(
+                    control->cancel, [&] { return r.render_pass(index, control.get()); });
                 if (!res.complete) return py::none();
                 auto* buf = new std::vector<float>(std::move(res.image));
                 py::capsule owner(buf, [](void* p) { delete static_cast<std::vector<float>*>(p); });

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 
 namespace amrstitch {
@@ -13,25 +14,52 @@ double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[
 Vec3 cross(const Vec3& a, const Vec3& b) {
     return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
+// v / |v|, scaled first by its largest component so that neither huge nor tiny
+// coordinates overflow or underflow the squares; `what` says why a zero vector is bad.
 Vec3 normalized(const Vec3& v, const char* what) {
-    const double n = std::sqrt(dot(v, v));
-    if (!(n > 0) || !std::isfinite(n)) throw std::invalid_argument(std::string(what));
-    return {v[0] / n, v[1] / n, v[2] / n};
+    for (double x : v) {
+        if (!std::isfinite(x)) {
+            throw std::invalid_argument(
+                "camera: a direction is not finite: eye, target and up must be finite and "
+                "their differences must not overflow");
+        }
+    }
+    const double m = std::max({std::fabs(v[0]), std::fabs(v[1]), std::fabs(v[2])});
+    if (!(m > 0)) throw std::invalid_argument(std::string("camera: ") + what);
+    const Vec3 s{v[0] / m, v[1] / m, v[2] / m};
+    const double n = std::sqrt(dot(s, s));
+    return {s[0] / n, s[1] / n, s[2] / n};
+}
+
+void check_finite(const Vec3& v, const char* name) {
+    for (double x : v) {
+        if (!std::isfinite(x)) {
+            throw std::invalid_argument(std::string("camera: ") + name + " must be finite");
+        }
+    }
 }
 
 void check_size(int width, int height) {
     if (width < 1 || height < 1 || width > 65536 || height > 65536) {
         throw std::invalid_argument("camera: width and height must be in 1..65536");
     }
+    // The float32 RGBA image of a pass: 2^28 pixels are 4 GiB.
+    if (static_cast<int64_t>(width) * height > kMaxPixels) {
+        throw std::invalid_argument("camera: " + std::to_string(width) + " x " +
+                                    std::to_string(height) +
+                                    " pixels is more than the 2^28 (16384 x 16384) a render "
+                                    "supports (4 GiB per pass image)");
+    }
 }
 
 // Rotation part of look_at; fills both directions exactly (no numerical inverse).
 void look_at_frame(const Vec3& eye, const Vec3& target, const Vec3& up, Mat4& w2c, Mat4& c2w) {
-    for (double v : eye) {
-        if (!std::isfinite(v)) throw std::invalid_argument("camera: eye must be finite");
-    }
-    const Vec3 f = normalized(sub(target, eye), "camera: target equals eye");
-    const Vec3 r = normalized(cross(f, up), "camera: up is parallel to the view direction");
+    check_finite(eye, "eye");
+    check_finite(target, "target");
+    check_finite(up, "up");
+    const Vec3 f = normalized(sub(target, eye), "target equals eye");
+    const Vec3 r =
+        normalized(cross(f, normalized(up, "up is zero")), "up is parallel to the view direction");
     const Vec3 u = cross(r, f);
     w2c = {{{r[0], r[1], r[2], -dot(r, eye)},
             {u[0], u[1], u[2], -dot(u, eye)},
@@ -131,7 +159,16 @@ Camera Camera::from_matrices(const Mat4& world_to_camera, const Mat4& projection
     check_size(width, height);
     for (const auto& row : world_to_camera) {
         for (double v : row) {
-            if (!std::isfinite(v)) throw std::invalid_argument("camera: non-finite matrix");
+            if (!std::isfinite(v)) {
+                throw std::invalid_argument("camera: world_to_camera has non-finite entries");
+            }
+        }
+    }
+    for (const auto& row : projection) {
+        for (double v : row) {
+            if (!std::isfinite(v)) {
+                throw std::invalid_argument("camera: projection has non-finite entries");
+            }
         }
     }
     Camera c;
@@ -155,6 +192,43 @@ Camera Camera::from_matrices(const Mat4& world_to_camera, const Mat4& projection
     }
     if (!(c.near_ < c.far_)) throw std::invalid_argument("camera: near plane beyond far plane");
     if (!c.ortho_ && c.near_ < 0) c.near_ = 0;
+    return c;
+}
+
+Camera Camera::in_frame(const Vec3& origin, double scale, double cell, const Vec3& centre) const {
+    Camera c = *this;
+    // Camera space is scaled with the world (a similarity), so the rotation part of both
+    // matrices stays and only translations, clip distances and the orthographic size scale.
+    double magnitude = 0;
+    for (int i = 0; i < 3; ++i) {
+        magnitude = std::max(
+            {magnitude, std::fabs(origin[i]), std::fabs(c2w_[i][3]), std::fabs(w2c_[i][3])});
+        double t = w2c_[i][3];
+        for (int j = 0; j < 3; ++j) t += w2c_[i][j] * origin[j];
+        c.w2c_[i][3] = t / scale;
+        c.c2w_[i][3] = (c2w_[i][3] - origin[i]) / scale;
+    }
+    c.near_ = near_ / scale;
+    c.far_ = far_ / scale;
+    if (ortho_) {
+        c.proj_[0][0] = proj_[0][0] * scale;
+        c.proj_[1][1] = proj_[1][1] * scale;
+    }
+    // Rounding of the world coordinates (eye, origin) and of the view direction over the
+    // distance to the data, in frame units.
+    const Vec3 eye{c.c2w_[0][3], c.c2w_[1][3], c.c2w_[2][3]};
+    const double dist = std::sqrt(dot(sub(eye, centre), sub(eye, centre)));
+    const double error = 2.220446049250313e-16 * (magnitude / scale + dist);
+    if (!(error <= 1e-3 * cell)) {
+        std::ostringstream m;
+        m.precision(3);
+        m << "camera: its world coordinates (up to " << magnitude
+          << ") are too large for the data's finest cells (" << cell * scale
+          << " world units): in double precision its rays are placed only to " << error / cell
+          << " of a finest cell (the limit is 1e-3); move the data and the camera closer to "
+             "the world origin";
+        throw std::invalid_argument(m.str());
+    }
     return c;
 }
 
@@ -240,6 +314,19 @@ bool Camera::pixel_bounds(const Vec3* pts, int n, int& x0, int& y0, int& x1, int
     x1 = hi_pix(hi_x, width_);
     y1 = hi_pix(hi_y, height_);
     return x0 <= x1 && y0 <= y1;
+}
+
+Camera camera_in_mesh_frame(const Camera& camera, const Hierarchy& h, int finest_level) {
+    const Vec3& dx = h.level(finest_level).dx;
+    const IndexBox& d = h.level(0).domain;
+    Vec3 centre;
+    for (int a = 0; a < 3; ++a) {
+        centre[a] = h.origin()[a] +
+                    0.5 * (static_cast<double>(d.lo[a]) + static_cast<double>(d.hi[a]) + 1.0) *
+                        h.level(0).dx[a];
+    }
+    return camera.in_frame(h.world_corner(), h.frame_scale(), std::min({dx[0], dx[1], dx[2]}),
+                           centre);
 }
 
 }  // namespace amrstitch

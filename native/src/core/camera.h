@@ -8,11 +8,15 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 
 #include "core/index_box.h"
 #include "core/ray_cell.h"
 
 namespace amrstitch {
+
+// Most pixels a camera may have (width and height each at most 65536).
+constexpr int64_t kMaxPixels = int64_t(1) << 28;
 
 using Mat4 = std::array<std::array<double, 4>, 4>;  // row-major, acts on column vectors
 
@@ -38,6 +42,12 @@ class Camera {
     double clip_near() const { return near_; }
     double clip_far() const { return far_; }
 
+    // The same camera in a frame where world = origin + scale * frame (Hierarchy's mesh
+    // frame): rays, projections and clip distances all in frame units, t included.
+    // Throws std::invalid_argument when the camera's world coordinates are too large for
+    // its rays to be placed to 1e-3 of `cell` (frame units) near `centre` (frame).
+    Camera in_frame(const Vec3& origin, double scale, double cell, const Vec3& centre) const;
+
     // The ray through the centre of pixel (px, py).
     Ray ray(int px, int py) const;
     // Pixel coordinates (x right, y down, pixel centres at half-integers) and camera-space
@@ -55,5 +65,9 @@ class Camera {
     Mat4 w2c_{}, proj_{}, c2w_{};
     double near_ = 0.0, far_ = 0.0;
 };
+
+// `camera` converted into the mesh frame of `h` (Hierarchy's comment), checked against
+// the cells of `finest_level` (Camera::in_frame). The renderer works with this one.
+Camera camera_in_mesh_frame(const Camera& camera, const Hierarchy& h, int finest_level);
 
 }  // namespace amrstitch

@@ -21,8 +21,7 @@ struct Entry {
 }  // namespace
 
 const DualBlocks& Mesh::dual_blocks() const {
-    std::call_once(blocks_once_,
-                   [this] { blocks_ = std::make_shared<DualBlocks>(build_dual_blocks(*this)); });
+    blocks_once_.run([this] { blocks_ = std::make_shared<DualBlocks>(build_dual_blocks(*this)); });
     return *blocks_;
 }
 

@@ -32,8 +32,8 @@ size_t Hierarchy::memory_bytes() const {
 HierarchyBuilder::HierarchyBuilder(const Vec3& origin, const Vec3& dx0,
                                    const std::vector<int64_t>& ratios, const IndexBox& domain0,
                                    HierarchyInfo info)
-    : h_(std::make_unique<Hierarchy>()), ratios_(ratios) {
-    h_->origin_ = origin;
+    : h_(std::make_unique<Hierarchy>()), ratios_(ratios), dx0_(dx0) {
+    h_->world_origin_ = origin;
     h_->info_ = std::move(info);
     for (int a = 0; a < 3; ++a) {
         if (!(dx0[a] > 0.0) || !std::isfinite(dx0[a]) || !std::isfinite(origin[a])) {
@@ -49,8 +49,18 @@ HierarchyBuilder::HierarchyBuilder(const Vec3& origin, const Vec3& dx0,
             throw HierarchyError(s.str());
         }
     }
+    if (!domain0.empty()) {
+        for (int a = 0; a < 3; ++a) {
+            if (domain0.lo[a] < -kMaxIndex || domain0.lo[a] > kMaxIndex ||
+                domain0.hi[a] < -kMaxIndex || domain0.hi[a] > kMaxIndex) {
+                throw HierarchyError(h_->info_.source + ": domain " + to_string(domain0) +
+                                     " has indices beyond +-2^60");
+            }
+        }
+    }
     Level l0;
     l0.dx = dx0;
+    l0.world_dx = dx0;
     l0.domain = domain0;
     h_->levels_.push_back(l0);
 }
@@ -70,9 +80,26 @@ double* HierarchyBuilder::add_box_uninitialised(int level, const IndexBox& box) 
         throw HierarchyError(h_->info_.source + ": level " + std::to_string(level) +
                              " out of range");
     }
-    if (box.empty()) {
-        throw HierarchyError(h_->info_.source + ": level " + std::to_string(level) +
-                             ": empty box " + to_string(box));
+    auto box_error = [&](const std::string& what) {
+        return HierarchyError(
+            h_->info_.source + ": level " + std::to_string(level) + " box " +
+            std::to_string(level < static_cast<int>(h_->levels_.size())
+                               ? h_->levels_[static_cast<size_t>(level)].boxes.size()
+                               : 0) +
+            " " + to_string(box) + ": " + what);
+    };
+    for (int a = 0; a < 3; ++a) {
+        // Checked before any arithmetic on the corners (extents, refinement) can overflow.
+        if (box.lo[a] < -kMaxIndex || box.lo[a] > kMaxIndex || box.hi[a] < -kMaxIndex ||
+            box.hi[a] > kMaxIndex) {
+            throw box_error("indices beyond +-2^60 are not supported");
+        }
+    }
+    if (box.empty()) throw box_error("empty box (hi < lo)");
+    const double cells = static_cast<double>(box.extent(0)) * static_cast<double>(box.extent(1)) *
+                         static_cast<double>(box.extent(2));
+    if (cells > static_cast<double>(int64_t(1) << 40)) {
+        throw box_error("implausibly large (" + std::to_string(cells) + " cells)");
     }
     while (h_->levels_.size() <= static_cast<size_t>(level)) {
         const size_t l = h_->levels_.size();
@@ -83,16 +110,12 @@ double* HierarchyBuilder::add_box_uninitialised(int level, const IndexBox& box) 
         const Level& coarse = h_->levels_.back();
         Level fine;
         const double r = static_cast<double>(ratios_[l - 1]);
-        fine.dx = {coarse.dx[0] / r, coarse.dx[1] / r, coarse.dx[2] / r};
+        fine.world_dx = {coarse.world_dx[0] / r, coarse.world_dx[1] / r, coarse.world_dx[2] / r};
         h_->levels_.push_back(fine);
     }
     Level& lev = h_->levels_[static_cast<size_t>(level)];
     const size_t offset = h_->values_.size();
     const int64_t n = box.num_cells();
-    if (n > int64_t(1) << 40) {
-        throw HierarchyError(h_->info_.source + ": level " + std::to_string(level) + ": box " +
-                             to_string(box) + " is implausibly large");
-    }
     lev.boxes.push_back(box);
     lev.offsets.push_back(offset);
     h_->values_.resize(offset + static_cast<size_t>(n));
@@ -193,6 +216,76 @@ void HierarchyBuilder::validate_values() {
     h_->vmax_ = vmax;
 }
 
+void HierarchyBuilder::make_frame() {
+    std::vector<Level>& levels = h_->levels_;
+    const size_t finest = levels.size() - 1;
+    // below[l]: product of the ratios from level l to the finest level.
+    std::vector<double> below(levels.size(), 1.0);
+    for (size_t l = finest; l-- > 0;) {
+        below[l] = below[l + 1] * static_cast<double>(ratios_[l]);
+        if (below[l] > kMaxLattice) {
+            throw HierarchyError(h_->info_.source + ": the refinement ratios of levels " +
+                                 std::to_string(l) + " to " + std::to_string(finest) +
+                                 " multiply to more than 2^52; cell positions could not be "
+                                 "represented exactly");
+        }
+    }
+    const double scale = dx0_[0] / below[0];
+    if (!std::isnormal(scale)) {
+        throw HierarchyError(h_->info_.source +
+                             ": the finest cell size (level-0 dx / product of the ratios) "
+                             "underflows double precision");
+    }
+    Vec3 aspect;
+    for (int a = 0; a < 3; ++a) {
+        aspect[a] = dx0_[a] / dx0_[0];
+        if (!std::isnormal(aspect[a]) || aspect[a] > 1e100 || aspect[a] < 1e-100) {
+            throw HierarchyError(h_->info_.source +
+                                 ": cell sizes along x, y and z differ by more than 1e100");
+        }
+    }
+    h_->frame_scale_ = scale;
+    for (size_t l = 0; l < levels.size(); ++l) {
+        for (int a = 0; a < 3; ++a) levels[l].dx[a] = a == 0 ? below[l] : below[l] * aspect[a];
+    }
+    // Exact (an integer below 2^52, check_lattice_range) for isotropic cells.
+    for (int a = 0; a < 3; ++a) {
+        const double lo = static_cast<double>(levels[0].domain.lo[a]);
+        h_->origin_[a] = -lo * levels[0].dx[a];
+        h_->world_corner_[a] = h_->world_origin_[a] + lo * dx0_[a];
+    }
+}
+
+void HierarchyBuilder::check_lattice_range() const {
+    // Lattice coordinates (index + 0.5) * frame dx must be exact doubles: the frame dx is an
+    // integer (times the aspect), so |index| * product of ratios below 2^52 suffices. This
+    // also keeps every index product (refined(), p * ratio) far from int64 overflow.
+    const std::vector<Level>& levels = h_->levels_;
+    auto too_far = [&](const IndexBox& b, size_t l) {
+        double below = levels[l].dx[0];
+        for (int a = 0; a < 3; ++a) {
+            const double m = std::max(std::abs(static_cast<double>(b.lo[a])),
+                                      std::abs(static_cast<double>(b.hi[a]) + 1.0));
+            if ((m + 1.0) * below > kMaxLattice) return true;
+        }
+        return false;
+    };
+    const char* why =
+        " lies too far from index 0: its indices times the refinement ratios down to the finest "
+        "level exceed 2^52, where cell positions are no longer exact in double precision";
+    if (too_far(levels[0].domain, 0)) {
+        throw HierarchyError(h_->info_.source + ": the domain " + to_string(levels[0].domain) +
+                             why);
+    }
+    for (size_t l = 0; l < levels.size(); ++l) {
+        for (size_t b = 0; b < levels[l].boxes.size(); ++b) {
+            if (too_far(levels[l].boxes[b], l)) {
+                throw HierarchyError(where(static_cast<int>(l), static_cast<int>(b)) + why);
+            }
+        }
+    }
+}
+
 std::shared_ptr<Hierarchy> HierarchyBuilder::finish() {
     if (!h_) throw HierarchyError("hierarchy already finished");
     std::vector<Level>& levels = h_->levels_;
@@ -207,6 +300,8 @@ std::shared_ptr<Hierarchy> HierarchyBuilder::finish() {
         }
         levels[0].domain = bb;
     }
+    make_frame();
+    check_lattice_range();
     for (size_t l = 0; l < levels.size(); ++l) {
         levels[l].ratio_to_finer = l + 1 < levels.size() ? ratios_[l] : 0;
         if (l > 0) levels[l].domain = levels[l - 1].domain.refined(ratios_[l - 1]);

@@ -1,5 +1,16 @@
 // An immutable, validated AMR hierarchy: levels of non-overlapping boxes with
 // cell-centred data of one field (float64, x fastest per box).
+//
+// Two coordinate systems (issue 12, DESIGN.md section 10 "a frame for precision"):
+//  - world: what the user and the files give (origin, dx of each level);
+//  - the mesh frame, used by Mesh and Renderer for every computation: its origin is the
+//    domain's low corner and its unit the finest level's x cell size (frame_scale). A
+//    level's cell size in the frame is the (integer) product of the ratios below it times
+//    the axis' aspect, and origin() is minus the domain's low index times level 0's, so
+//    cell_centre() is exact and neither the domain's position (in the world or in index
+//    space) nor the cell size enters the rounding. origin() and Level::dx are frame values:
+//    world = world_corner + frame_scale * frame, world_corner being the world position of
+//    the domain's low corner.
 #pragma once
 
 #include <memory>
@@ -14,9 +25,10 @@ namespace amrstitch {
 struct Level {
     std::vector<IndexBox> boxes;
     std::vector<size_t> offsets;  // start of each box in Hierarchy::values()
-    Vec3 dx{1, 1, 1};
-    int64_t ratio_to_finer = 0;  // 0 on the finest level
-    IndexBox domain;             // the physical domain in this level's index space
+    Vec3 dx{1, 1, 1};             // cell size in the mesh frame
+    Vec3 world_dx{1, 1, 1};       // cell size in world units
+    int64_t ratio_to_finer = 0;   // 0 on the finest level
+    IndexBox domain;              // the physical domain in this level's index space
     LevelIndex index;
 };
 
@@ -39,12 +51,30 @@ class Hierarchy {
   public:
     int num_levels() const { return static_cast<int>(levels_.size()); }
     const Level& level(int l) const { return levels_[static_cast<size_t>(l)]; }
+    // Frame position of index 0's low corner (the domain's low corner is at frame 0).
     const Vec3& origin() const { return origin_; }
+    const Vec3& world_origin() const { return world_origin_; }
+    // World position of the domain's low corner (frame position 0).
+    const Vec3& world_corner() const { return world_corner_; }
+    // World length of one frame unit.
+    double frame_scale() const { return frame_scale_; }
+    // Relative to the domain's corner: world points near the data convert precisely
+    // wherever the data sits.
+    Vec3 to_frame(const Vec3& w) const {
+        Vec3 f;
+        for (int a = 0; a < 3; ++a) f[a] = (w[a] - world_corner_[a]) / frame_scale_;
+        return f;
+    }
+    Vec3 to_world(const Vec3& f) const {
+        Vec3 w;
+        for (int a = 0; a < 3; ++a) w[a] = world_corner_[a] + f[a] * frame_scale_;
+        return w;
+    }
     const std::vector<double>& values() const { return values_; }
     const double* box_data(int l, int b) const;
     // The cell (l, p) if some box of level l holds it.
     CellRef find(int l, const Index3& p) const;
-    // Centre of cell p of level l in world coordinates.
+    // Centre of cell p of level l in the mesh frame (the one expression for lattice planes).
     Vec3 cell_centre(int l, const Index3& p) const {
         const Level& lev = level(l);
         return {origin_[0] + (static_cast<double>(p[0]) + 0.5) * lev.dx[0],
@@ -65,6 +95,9 @@ class Hierarchy {
     std::vector<Level> levels_;
     std::vector<double> values_;
     Vec3 origin_{0, 0, 0};
+    Vec3 world_origin_{0, 0, 0};
+    Vec3 world_corner_{0, 0, 0};
+    double frame_scale_ = 1.0;
     double vmin_ = 0.0, vmax_ = 0.0;
     HierarchyInfo info_;
 };
@@ -90,9 +123,19 @@ class HierarchyBuilder {
     void validate_level(int l) const;
     void validate_nesting(int l) const;
     void validate_values();
+    void make_frame();
+    void check_lattice_range() const;
 
     std::unique_ptr<Hierarchy> h_;
     std::vector<int64_t> ratios_;
+    Vec3 dx0_{1, 1, 1};
 };
+
+// Limits on lattice indices, so no index arithmetic can overflow and every lattice
+// coordinate is an exact double. Corners given to the builder must satisfy |i| <= kMaxIndex;
+// a level's indices times the ratios down to the finest level must stay below
+// kMaxLattice (2^52, exact in double).
+constexpr int64_t kMaxIndex = int64_t(1) << 60;
+constexpr double kMaxLattice = 4503599627370496.0;  // 2^52
 
 }  // namespace amrstitch

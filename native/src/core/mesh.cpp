@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <unordered_map>
 
 #include "core/hierarchy_error.h"
@@ -49,11 +50,33 @@ constexpr int kSplitFaces[6][4] = {{0, 2, 4, 6}, {1, 5, 3, 7}, {0, 4, 1, 5},
 
 Mesh::Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level)
     : hierarchy_(std::move(hierarchy)) {
+    if (!hierarchy_) throw std::invalid_argument("Mesh: hierarchy must not be None");
     const int finest = hierarchy_->num_levels() - 1;
     max_level_ = (max_level < 0 || max_level > finest) ? finest : max_level;
     if (hierarchy_->num_cells() >= (size_t(1) << 31)) {
         throw HierarchyError(hierarchy_->source() +
                              ": more than 2^31 cells; vertex ids would overflow");
+    }
+    // Cells store their lattice cube as 32-bit offsets from the level's lowest cube (one
+    // below its lowest box corner), so each level's boxes must span less than 2^31 cells.
+    for (int l = 0; l <= max_level_; ++l) {
+        const std::vector<IndexBox>& boxes = hierarchy_->level(l).boxes;
+        Index3 lo = boxes[0].lo, hi = boxes[0].hi;
+        for (const IndexBox& b : boxes) {
+            for (int a = 0; a < 3; ++a) {
+                lo[a] = std::min(lo[a], b.lo[a]);
+                hi[a] = std::max(hi[a], b.hi[a]);
+            }
+        }
+        for (int a = 0; a < 3; ++a) {
+            if (hi[a] - lo[a] + 2 >= std::numeric_limits<int32_t>::max()) {
+                throw HierarchyError(hierarchy_->source() + ": level " + std::to_string(l) +
+                                     ": its boxes span " + std::to_string(hi[a] - lo[a] + 1) +
+                                     " cells along axis " + std::to_string(a) +
+                                     "; the mesh supports less than 2^31 per level");
+            }
+        }
+        cube_base_.push_back({lo[0] - 1, lo[1] - 1, lo[2] - 1});
     }
     for (int l = 0; l <= max_level_; ++l) {
         const Level& lev = hierarchy_->level(l);
@@ -66,6 +89,22 @@ Mesh::Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level)
     search_radius_.assign(static_cast<size_t>(max_level_ + 1), 1);
     lookup_.resize(static_cast<size_t>(max_level_ + 1));
     for (int l = 0; l <= max_level_; ++l) build_level(l);
+    if (regions_.empty() && cells_.empty()) {
+        // Dual cells span between cell centres: a layer one cell thick has no volume.
+        const IndexBox& d = hierarchy_->level(0).domain;
+        std::string why = "its boxes share no 2x2x2 block of cell centres";
+        for (int a = 0; a < 3; ++a) {
+            if (d.extent(a) < 2) {
+                why = std::string("the domain is one cell thick along ") + "xyz"[a] +
+                      " (a 2D run stored as 3D? repeat its layer to give it a thickness)";
+                break;
+            }
+        }
+        throw HierarchyError(hierarchy_->source() +
+                             ": the mesh is empty, nothing can be rendered: the dual cells span "
+                             "between cell centres and " +
+                             why);
+    }
     cells_.shrink_to_fit();
     regions_.shrink_to_fit();
     apexes_.shrink_to_fit();
@@ -196,8 +235,7 @@ void Mesh::emit_shell_cube(int l, int b, const Index3& cube) {
     const CubeCorners r = resolve(l, cube);
     if (!r.valid) return;
     ExplicitCell cell;
-    cell.cube = {static_cast<int32_t>(cube[0]), static_cast<int32_t>(cube[1]),
-                 static_cast<int32_t>(cube[2])};
+    relative_cube(l, cube, cell.cube);  // in range: the constructor checked the level's span
     cell.level = static_cast<int16_t>(l);
     cell.removed_at = r.any_covered ? l + 1 : kForever;
     const CellCorners cc = corners_from(r);  // resolved once above
@@ -335,33 +373,39 @@ CellCorners Mesh::corners(const ExplicitCell& cell) const {
     return out;
 }
 
-int64_t Mesh::cube_key(const Index3& c) const {
-    constexpr int64_t kBits = 21, kMax = (int64_t(1) << kBits) - 1;
-    int64_t key = 0;
-    for (int a = 2; a >= 0; --a) {
-        const int64_t v = c[a] + 1;
-        if (v < 0 || v > kMax) return -1;
-        key = (key << kBits) | v;
+bool Mesh::relative_cube(int l, const Index3& c, std::array<int32_t, 3>& out) const {
+    const Index3& b = cube_base_[static_cast<size_t>(l)];
+    for (int a = 0; a < 3; ++a) {
+        const int64_t v = c[a] - b[a];
+        if (v < 0 || v > std::numeric_limits<int32_t>::max()) return false;
+        out[static_cast<size_t>(a)] = static_cast<int32_t>(v);
     }
-    return key;
+    return true;
 }
 
+namespace {
+bool key_less(const std::array<int32_t, 3>& a, const std::array<int32_t, 3>& b) {
+    if (a[2] != b[2]) return a[2] < b[2];
+    if (a[1] != b[1]) return a[1] < b[1];
+    return a[0] < b[0];
+}
+}  // namespace
+
 const std::vector<Mesh::CellKey>& Mesh::lookup(int l) const {
-    std::call_once(lookup_once_, [this] {
+    // Built whole into a local first: nothing here throws but bad_alloc, and if that
+    // happens the next caller starts again from scratch (Once lets it propagate).
+    lookup_once_.run([this] {
+        std::vector<std::vector<CellKey>> keys(lookup_.size());
         for (size_t n = 0; n < cells_.size(); ++n) {
             const ExplicitCell& cell = cells_[n];
             if (cell.removed_at != kForever) continue;
-            const int64_t key = cube_key(cube_of(cell));
-            if (key < 0) {
-                throw HierarchyError(hierarchy_->source() +
-                                     ": index space too large for point location");
-            }
-            lookup_[static_cast<size_t>(cell.level)].push_back({key, static_cast<uint32_t>(n)});
+            keys[static_cast<size_t>(cell.level)].push_back({cell.cube, static_cast<uint32_t>(n)});
         }
-        for (auto& v : lookup_) {
+        for (auto& v : keys) {
             std::sort(v.begin(), v.end(),
-                      [](const CellKey& a, const CellKey& b) { return a.key < b.key; });
+                      [](const CellKey& a, const CellKey& b) { return key_less(a.cube, b.cube); });
         }
+        lookup_.swap(keys);
     });
     return lookup_[static_cast<size_t>(l)];
 }
@@ -381,12 +425,9 @@ bool Mesh::regular_cube(int l, const Index3& c, int& box) const {
 // Searches the explicit cells of level l near p. Returns the number of cells holding p
 // (stops at the first unless count_all) and writes the value of the first.
 int Mesh::locate_explicit(int l, const Vec3& p, double* value, bool count_all) const {
-    const Level& lev = hierarchy_->level(l);
-    const Vec3& o = hierarchy_->origin();
     Index3 c0;
-    for (int a = 0; a < 3; ++a) {
-        c0[a] = static_cast<int64_t>(std::floor((p[a] - o[a]) / lev.dx[a] - 0.5));
-    }
+    Vec3 t0;
+    lattice_position(l, p, c0, t0);
     const std::vector<CellKey>& keys = lookup(l);
     const int r = search_radius_[static_cast<size_t>(l)];
     int found = 0;
@@ -394,12 +435,14 @@ int Mesh::locate_explicit(int l, const Vec3& p, double* value, bool count_all) c
     for (int64_t k = c0[2] - r; k <= c0[2] + r; ++k)
         for (int64_t j = c0[1] - r; j <= c0[1] + r; ++j)
             for (int64_t i = c0[0] - r; i <= c0[0] + r; ++i) {
-                const int64_t key = cube_key({i, j, k});
-                if (key < 0) continue;
+                std::array<int32_t, 3> key;
+                if (!relative_cube(l, {i, j, k}, key)) continue;
                 auto it = std::lower_bound(keys.begin(), keys.end(), key,
-                                           [](const CellKey& a, int64_t kk) { return a.key < kk; });
+                                           [](const CellKey& a, const std::array<int32_t, 3>& kk) {
+                                               return key_less(a.cube, kk);
+                                           });
                 // A split cube has several pieces under one key.
-                for (; it != keys.end() && it->key == key; ++it) {
+                for (; it != keys.end() && it->cube == key; ++it) {
                     const CellCorners cc = corners(cells_[it->cell]);
                     Vec3 t{0.5, 0.5, 0.5};
                     if (!locate_in_cell(cc.position, p, t, kTol)) continue;
@@ -414,17 +457,36 @@ int Mesh::locate_explicit(int l, const Vec3& p, double* value, bool count_all) c
     return found;
 }
 
+namespace {
+// Every cell lies within |x| < 2^53 frame units (HierarchyBuilder checks it); points
+// beyond 2^60, or NaN, are outside, and their lattice index would not fit in int64.
+bool far_outside(const Vec3& p) {
+    for (double x : p) {
+        if (!(std::abs(x) < 1.152921504606847e18)) return true;
+    }
+    return false;
+}
+}  // namespace
+
+void Mesh::lattice_position(int l, const Vec3& p, Index3& c, Vec3& t) const {
+    // Frame 0 is the domain's low corner, so p / dx - 0.5 is small and precise; the
+    // domain's (possibly huge) low index is added as an integer.
+    const Level& lev = hierarchy_->level(l);
+    for (int a = 0; a < 3; ++a) {
+        const double x = p[a] / lev.dx[a] - 0.5;
+        const double f = std::floor(x);
+        c[a] = lev.domain.lo[a] + static_cast<int64_t>(f);
+        t[a] = x - f;
+    }
+}
+
 double Mesh::sample(const Vec3& p) const {
-    const Vec3& o = hierarchy_->origin();
+    if (far_outside(p)) return std::numeric_limits<double>::quiet_NaN();
     for (int l = max_level_; l >= 0; --l) {
         const Level& lev = hierarchy_->level(l);
         Index3 c;
         Vec3 t;
-        for (int a = 0; a < 3; ++a) {
-            const double x = (p[a] - o[a]) / lev.dx[a] - 0.5;
-            c[a] = static_cast<int64_t>(std::floor(x));
-            t[a] = x - static_cast<double>(c[a]);
-        }
+        lattice_position(l, p, c, t);
         // A point on a lattice plane belongs to the cubes on both sides; the one below may
         // be the only one there (the outermost cell centres of a box).
         int on_plane = 0;
@@ -454,14 +516,12 @@ double Mesh::sample(const Vec3& p) const {
 }
 
 int Mesh::containing_cells(const Vec3& p) const {
-    const Vec3& o = hierarchy_->origin();
+    if (far_outside(p)) return 0;
     int count = 0;
     for (int l = max_level_; l >= 0; --l) {
-        const Level& lev = hierarchy_->level(l);
         Index3 c;
-        for (int a = 0; a < 3; ++a) {
-            c[a] = static_cast<int64_t>(std::floor((p[a] - o[a]) / lev.dx[a] - 0.5));
-        }
+        Vec3 t;
+        lattice_position(l, p, c, t);
         int box = -1;
         if (regular_cube(l, c, box)) ++count;
         count += locate_explicit(l, p, nullptr, true);

@@ -30,10 +30,10 @@
 #include <array>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <vector>
 
 #include "core/hierarchy.h"
+#include "core/once.h"
 
 namespace amrstitch {
 
@@ -64,7 +64,9 @@ struct RegularRegion {
 };
 
 struct ExplicitCell {
-    std::array<int32_t, 3> cube{0, 0, 0};  // lattice cube (lower corner) of its level
+    // Lattice cube (lower corner) of its level, relative to the level's cube base
+    // (Mesh::cube_of adds it back), so 32 bits suffice wherever the level's boxes sit.
+    std::array<int32_t, 3> cube{0, 0, 0};
     int16_t level = 0;
     CellShape shape = CellShape::DualHex;
     uint8_t face = 0;  // split pieces: the cube face (0..5) that is the piece's base
@@ -101,14 +103,14 @@ class Mesh {
     double vertex_value(uint32_t v) const;
     CellCorners corners(const ExplicitCell& cell) const;
 
-    // Interpolated value at world points (NaN outside every cell of the complete mesh).
-    // Thread-safe; the caller parallelises.
+    // Interpolated value at points of the mesh frame (Hierarchy::to_frame; NaN outside
+    // every cell of the complete mesh). Thread-safe; the caller parallelises.
     double sample(const Vec3& p) const;
     // Number of complete-mesh cells containing p (1 inside the tiling, 0 outside).
     int containing_cells(const Vec3& p) const;
 
     CellCounts counts() const;  // complete mesh only
-    double volume() const;      // complete mesh only
+    double volume() const;      // complete mesh only, in frame units (world: * scale^3)
     // Smallest and largest Jacobian determinant over interior Gauss points of every
     // explicit complete-mesh cell, relative to the cell's level cell volume.
     // With `boundary`, the sample points include the cells' corners, edges and faces.
@@ -119,7 +121,8 @@ class Mesh {
     const DualBlocks& dual_blocks() const;
 
     Index3 cube_of(const ExplicitCell& cell) const {
-        return {cell.cube[0], cell.cube[1], cell.cube[2]};
+        const Index3& b = cube_base_[static_cast<size_t>(cell.level)];
+        return {b[0] + cell.cube[0], b[1] + cell.cube[1], b[2] + cell.cube[2]};
     }
 
   private:
@@ -139,7 +142,7 @@ class Mesh {
         bool all_real = true, any_covered = false, valid = false;
     };
     struct CellKey {
-        int64_t key;
+        std::array<int32_t, 3> cube;  // as ExplicitCell::cube
         uint32_t cell;
     };
 
@@ -154,10 +157,12 @@ class Mesh {
     // Finest cell at level <= l holding the centre of lattice point p of level l.
     bool representative(int l, const Index3& p, int& rep_level, CellRef& ref,
                         Index3& rep_index) const;
-    int64_t cube_key(const Index3& c) const;
+    bool relative_cube(int l, const Index3& c, std::array<int32_t, 3>& out) const;
     const std::vector<CellKey>& lookup(int l) const;
     bool regular_cube(int l, const Index3& c, int& box) const;
     int locate_explicit(int l, const Vec3& p, double* value, bool count_all) const;
+    // Lattice cube c of level l holding frame point p, and p's parameters t in it.
+    void lattice_position(int l, const Vec3& p, Index3& c, Vec3& t) const;
 
     std::shared_ptr<const Hierarchy> hierarchy_;
     int max_level_ = 0;
@@ -167,11 +172,12 @@ class Mesh {
     std::vector<Apex> apexes_;
     size_t folded_cubes_ = 0;
     std::vector<int> search_radius_;  // per level, in lattice cubes, for point location
+    std::vector<Index3> cube_base_;   // per level: lowest lattice cube a cell can have
     // Built on first use by sample()/containing_cells() only.
     mutable std::vector<std::vector<CellKey>> lookup_;
-    mutable std::once_flag lookup_once_;
+    mutable Once lookup_once_;
     mutable std::shared_ptr<const DualBlocks> blocks_;
-    mutable std::once_flag blocks_once_;
+    mutable Once blocks_once_;
 };
 
 }  // namespace amrstitch

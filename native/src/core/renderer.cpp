@@ -63,11 +63,21 @@ Renderer::Renderer(const Mesh& mesh, const Camera& camera, const TransferFunctio
                    RenderSettings settings)
     : mesh_(mesh),
       blocks_(mesh.dual_blocks()),
-      camera_(camera),
+      camera_(camera_in_mesh_frame(camera, mesh.hierarchy(), mesh.max_level())),  // issue 12
       tf_(tf),
       settings_(std::move(settings)) {
-    if (settings_.samples_per_cell < 1 || settings_.samples_per_cell > 1 << 16) {
-        throw std::invalid_argument("render: samples_per_cell must be in 1..65536");
+    if (settings_.samples_per_cell < 1 || settings_.samples_per_cell > kMaxSamplesPerCell) {
+        throw std::invalid_argument("render: samples_per_cell must be in 1.." +
+                                    std::to_string(kMaxSamplesPerCell));
+    }
+    for (double b : settings_.background) {
+        if (!std::isfinite(b) || std::fabs(b) > kMaxColour) {
+            throw std::invalid_argument("render: background values must be finite, |b| <= 1e38");
+        }
+    }
+    if (settings_.threads < 0 || settings_.threads > kMaxThreads) {
+        throw std::invalid_argument("render: threads must be in 0.." + std::to_string(kMaxThreads) +
+                                    " (0: every core)");
     }
     if (settings_.tile_size < 4 || settings_.tile_size > 1024) {
         throw std::invalid_argument("render: tile_size must be in 4..1024");
@@ -89,7 +99,7 @@ Shading Renderer::shading_for(int level) const {
     sh.tf = &tf_;
     sh.samples = settings_.samples_per_cell;
     sh.mapping = settings_.mapping;
-    sh.inv_unit = 1.0 / tf_.unit();
+    sh.inv_unit = mesh_.hierarchy().frame_scale() / tf_.unit();  // ds is in frame units
     const size_t l = static_cast<size_t>(level);
     sh.style = l < settings_.levels.size() ? settings_.levels[l] : LevelStyle{};
     sh.plain_style = sh.style.opacity == 1.0 && sh.style.saturation == 1.0;
@@ -323,6 +333,11 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
         st.shaded_crossings += wstats[w].shaded_crossings;
         // Two buffers per thread: the segments and their bucketed copy.
         st.peak_segment_bytes += 2 * scratch[w].max_segs * sizeof(Segment);
+    }
+    const double scale = mesh_.hierarchy().frame_scale();  // debug t back to world distance
+    for (Segment& sg : result.debug_segments) {
+        sg.t0 *= scale;
+        sg.t1 *= scale;
     }
     st.watertight_checked = settings_.check_watertight;
     result.complete = done.load() == ntiles;

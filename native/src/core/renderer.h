@@ -30,6 +30,9 @@ namespace amrstitch {
 
 enum class PassOrder : uint8_t { TopDown = 0, BottomUp = 1 };
 
+// Midpoint sums converge as 1/n^2: far beyond this the error is rounding, not quadrature.
+constexpr int kMaxSamplesPerCell = 4096;
+
 struct RenderSettings {
     std::vector<LevelStyle> levels;  // per level; missing levels use weights 1
     PassOrder order = PassOrder::TopDown;

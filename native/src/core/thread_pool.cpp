@@ -4,6 +4,7 @@
 #include <atomic>
 #include <exception>
 #include <mutex>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -45,7 +46,15 @@ void parallel_for(size_t n, int threads, const std::function<void(size_t, int)>&
     } else {
         std::vector<std::thread> pool;
         pool.reserve(static_cast<size_t>(workers - 1));
-        for (int w = 1; w < workers; ++w) pool.emplace_back(work, w);
+        for (int w = 1; w < workers; ++w) {
+            // A thread that cannot start (address-space or process limits) is not an
+            // error: the items go to the threads that did start, the caller's included.
+            try {
+                pool.emplace_back(work, w);
+            } catch (const std::system_error&) {
+                break;
+            }
+        }
         work(0);
         for (auto& t : pool) t.join();
     }

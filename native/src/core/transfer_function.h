@@ -12,6 +12,10 @@
 
 namespace amrstitch {
 
+// Largest colour a table entry may have: emission composited along a ray stays below the
+// largest entry, so images stay finite in float32 (largest value 3.4e38).
+constexpr double kMaxColour = 1e38;
+
 // Per-level weights: opacity a -> min(1, opacity * a); the colour's HSV saturation is
 // multiplied by `saturation` (clamped to 1). Weights of exactly 1 change nothing.
 struct LevelStyle {
@@ -70,7 +74,9 @@ class TransferFunction {
                 const double sat = (v - m) / v;
                 const double target = std::min(1.0, sat * s.saturation);
                 const double k = target / sat;
-                for (int i = 0; i < 3; ++i) c[i] = v - k * (v - c[i]);
+                // Clamped: at full saturation the smallest channel is 0 up to rounding,
+                // which must not leave a negative colour.
+                for (int i = 0; i < 3; ++i) c[i] = std::max(0.0, v - k * (v - c[i]));
             }
         }
     }
@@ -80,7 +86,7 @@ class TransferFunction {
     inline double position(double value) const {
         double x = value;
         if (log_) x = value > 0 ? std::log10(value) : -INFINITY;
-        double f = (x - x0_) * scale_;
+        double f = (x * prescale_ - x0_) * scale_;
         if (!(f > 0)) f = 0;  // also catches -inf
         if (f > last_) f = last_;
         return f;
@@ -91,7 +97,9 @@ class TransferFunction {
     double vmin_, vmax_;
     bool log_;
     double unit_ = 1.0;
-    double x0_ = 0, scale_ = 0, last_ = 0;
+    // Values are multiplied by prescale_ (a power of two, 1 for ordinary ranges) so that a
+    // span that under- or overflows double still maps onto the table.
+    double prescale_ = 1, x0_ = 0, scale_ = 0, last_ = 0;
 };
 
 }  // namespace amrstitch

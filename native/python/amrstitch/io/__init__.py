@@ -18,7 +18,7 @@ import re
 from pathlib import Path
 
 from .._core import Hierarchy
-from ._common import fail
+from ._common import fail, reader, regular_size
 from .amrclaw import field_names, read_amrclaw, read_amrclaw_grids, write_amrclaw
 from .npz import read_npz, save_npz
 from .plotfile import read_header, read_plotfile, write_plotfile
@@ -26,13 +26,14 @@ from .plotfile import read_header, read_plotfile, write_plotfile
 _CLAW = re.compile(r"fort\.[tqb]\d+")
 
 
+@reader
 def detect_format(path: str | os.PathLike) -> str:
     """'plotfile', 'amrclaw' or 'npz' for a path, or HierarchyError."""
     p = Path(path)
     if not p.exists():
         raise fail(p, "no such file or folder")
     if p.is_dir():
-        if (p / "Header").is_file():
+        if (p / "Header").exists():  # whether it is readable, read_header says
             return "plotfile"
         raise fail(p, "folder without a plotfile Header (give a plotfile folder or a file)")
     if p.name == "Header":
@@ -41,6 +42,7 @@ def detect_format(path: str | os.PathLike) -> str:
         return "amrclaw"
     if p.suffix.lower() == ".npz":
         return "npz"
+    regular_size(p)  # reading the magic of a FIFO would block
     with open(p, "rb") as f:
         magic = f.read(4)
     if magic.startswith(b"PK"):
@@ -48,6 +50,7 @@ def detect_format(path: str | os.PathLike) -> str:
     raise fail(p, "unknown format (expected a plotfile, fort.t/q/bNNNN or .npz)")
 
 
+@reader
 def describe(path: str | os.PathLike) -> dict:
     """What a file holds, from its headers only (no field data is converted).
 
@@ -93,6 +96,7 @@ def describe(path: str | os.PathLike) -> dict:
     )
 
 
+@reader
 def load(
     path: str | os.PathLike, field: str | int | None = None, max_level: int | None = None
 ) -> Hierarchy:

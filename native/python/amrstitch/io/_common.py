@@ -2,9 +2,14 @@
 
 from __future__ import annotations
 
+import functools
 import os
-from collections.abc import Sequence
+import stat
+import zlib
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from tokenize import TokenError
+from typing import TypeVar
 
 import numpy as np
 
@@ -15,6 +20,11 @@ from .._core import Hierarchy, HierarchyError
 MAX_LEVELS = 64
 MAX_FIELDS = 100_000
 MAX_BOXES = 50_000_000
+# Box corners beyond this are refused by the core too (kMaxIndex in hierarchy.h).
+MAX_INDEX = 2**60
+MAX_RATIO = 2**52
+# A header's text is read whole; anything above this is not a header.
+MAX_HEADER_BYTES = 256 << 20
 
 
 def fail(source: object, message: str) -> HierarchyError:
@@ -46,10 +56,10 @@ def where(
 class Lines:
     """Cursor over the lines of a small text file, with errors naming file and line."""
 
-    def __init__(self, path: Path, text: str | None = None) -> None:
+    def __init__(self, path: Path, text: str | None = None, limit: int | None = None) -> None:
         self.path = path
         if text is None:
-            text = read_text(path)
+            text = read_text(path) if limit is None else read_text(path, limit)
         self.lines = text.splitlines()
         self.pos = 0
 
@@ -92,18 +102,33 @@ class Lines:
         return vals
 
 
-def read_text(path: Path, limit: int = 1 << 30) -> str:
-    """Read a text header; refuse directories, missing files and absurd sizes."""
+def regular_size(path: Path, what: str = "file") -> int:
+    """Size of a regular file; a directory, FIFO, device or socket is refused (reading a
+    FIFO would block forever)."""
     try:
-        size = os.path.getsize(path)
-        if size > limit:
-            raise fail(path, f"header file is {size} bytes, too large to be a header")
+        st = os.stat(path)
+    except OSError as e:
+        raise fail(path, f"cannot open: {e.strerror or e}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise fail(path, f"is a directory, expected a {what}")
+    if not stat.S_ISREG(st.st_mode):
+        raise fail(path, f"is not a regular file (a FIFO, device or socket?); expected a {what}")
+    return st.st_size
+
+
+def read_text(path: Path, limit: int = MAX_HEADER_BYTES) -> str:
+    """Read a text header; refuse directories, FIFOs, missing files and sizes beyond
+    `limit` (callers pass what the rest of the file set implies)."""
+    size = regular_size(path, "text header")
+    if size > limit:
+        raise fail(path, f"header file is {size} bytes, more than the {limit} it can need")
+    try:
         with open(path, "rb") as f:
-            data = f.read()
-    except HierarchyError:
-        raise
+            data = f.read(limit + 1)
     except OSError as e:
         raise fail(path, f"cannot read: {e.strerror or e}") from None
+    if len(data) > limit:
+        raise fail(path, f"header file grew beyond {limit} bytes while being read")
     try:
         return data.decode("ascii")
     except UnicodeDecodeError as e:
@@ -111,10 +136,63 @@ def read_text(path: Path, limit: int = 1 << 30) -> str:
 
 
 def file_size(path: Path) -> int:
+    return regular_size(path)
+
+
+def _checked_int(source: object, what: str, v: object, lo: int, hi: int) -> int:
     try:
-        return os.path.getsize(path)
-    except OSError as e:
-        raise fail(path, f"cannot open: {e.strerror or e}") from None
+        i = int(v)  # numpy integers of any width, Python ints
+    except (TypeError, ValueError, OverflowError):
+        raise fail(source, f"{what} {v!r} is not an integer") from None
+    if isinstance(v, (float, np.floating)) and float(v) != i:
+        raise fail(source, f"{what} {v!r} is not an integer")
+    if not lo <= i <= hi:
+        raise fail(source, f"{what} {i} is out of range [{lo}, {hi}]")
+    return i
+
+
+def _index3(source: object, what: str, v: object) -> tuple[int, int, int]:
+    try:
+        items = list(v)  # type: ignore[call-overload]
+    except TypeError:
+        raise fail(source, f"{what} {v!r} is not three indices") from None
+    if len(items) != 3:
+        raise fail(source, f"{what} {v!r} is not three indices")
+    return tuple(_checked_int(source, what, x, -MAX_INDEX, MAX_INDEX) for x in items)
+
+
+F = TypeVar("F", bound=Callable)
+
+
+def reader(fn: F) -> F:
+    """Reader entry point (first argument: the path): any failure a corrupt file can
+    cause inside numpy, zipfile or the standard library becomes a HierarchyError that
+    names the file, instead of an OverflowError, TokenError, IsADirectoryError, ..."""
+
+    @functools.wraps(fn)
+    def wrapper(path, *args, **kwargs):  # noqa: ANN001, ANN202
+        try:
+            return fn(path, *args, **kwargs)
+        except HierarchyError:
+            raise
+        except (
+            OverflowError,
+            MemoryError,
+            OSError,
+            EOFError,
+            ValueError,
+            TypeError,
+            KeyError,
+            IndexError,
+            NotImplementedError,
+            SyntaxError,
+            TokenError,
+            UnicodeError,
+            zlib.error,
+        ) as e:
+            raise fail(path, f"unreadable or corrupt ({type(e).__name__}: {e})") from e
+
+    return wrapper  # type: ignore[return-value]
 
 
 def build(
@@ -129,14 +207,31 @@ def build(
     fields: Sequence[str],
     time: float,
 ) -> Hierarchy:
-    """Validate and build the Hierarchy (the C++ core checks everything else)."""
-    nlev = 1 + max((b[0] for b in boxes), default=0)
+    """Validate and build the Hierarchy (the C++ core checks everything else).
+
+    Numbers are range-checked here, so a corrupt header gives a HierarchyError naming
+    the file, level and box rather than an OverflowError or a pybind11 cast error."""
+    checked = []
+    for b, (lev, lo, hi, arr) in enumerate(boxes):
+        level = _checked_int(source, f"box {b}: level", lev, 0, MAX_LEVELS - 1)
+        at = where(source, level, b)
+        checked.append((level, _index3(at, "lo", lo), _index3(at, "hi", hi), arr))
+    nlev = 1 + max((b[0] for b in checked), default=0)
+    rat = [
+        _checked_int(source, f"level {i}: refinement ratio", r, 2, MAX_RATIO)
+        for i, r in enumerate(list(ratios)[: nlev - 1])
+    ]
+    try:
+        org = [float(v) for v in origin]
+        dx = [float(v) for v in dx0]
+    except (TypeError, ValueError, OverflowError):
+        raise fail(source, f"origin {origin!r} or dx0 {dx0!r} is not numeric") from None
     return Hierarchy.from_arrays(
-        [float(v) for v in origin],
-        [float(v) for v in dx0],
-        [int(r) for r in list(ratios)[: nlev - 1]],
-        boxes,
-        domain=(tuple(int(v) for v in domain[0]), tuple(int(v) for v in domain[1])),
+        org,
+        dx,
+        rat,
+        checked,
+        domain=(_index3(source, "domain lo", domain[0]), _index3(source, "domain hi", domain[1])),
         source=str(source),
         field=field,
         fields=list(fields),

@@ -40,7 +40,18 @@ from pathlib import Path
 import numpy as np
 
 from .._core import Hierarchy, HierarchyError
-from ._common import MAX_BOXES, MAX_FIELDS, build, choose_field, fail, file_size, where
+from ._common import (
+    MAX_BOXES,
+    MAX_FIELDS,
+    MAX_INDEX,
+    build,
+    choose_field,
+    fail,
+    file_size,
+    reader,
+    regular_size,
+    where,
+)
 
 EULER_NAMES = ["density", "x_momentum", "y_momentum", "z_momentum", "energy"]
 _LABELS = [b"grid_number", b"AMR_level", b"mx", b"my", b"mz"] + [
@@ -95,9 +106,11 @@ def field_names(meqn: int) -> list[str]:
 
 
 def read_fort_t(path: Path) -> FrameInfo:
-    if not path.is_file():
+    if not path.exists():
         raise fail(path, "not found (an AMRClaw frame needs its fort.t file)")
-    text = path.read_bytes()[: 1 << 16].decode("ascii", "replace")
+    regular_size(path, "fort.t frame header")
+    with open(path, "rb") as f:
+        text = f.read(1 << 16).decode("ascii", "replace")  # a fort.t is a few hundred bytes
     vals: dict[str, str] = {}
     for line in text.splitlines():
         parts = line.split()
@@ -203,7 +216,8 @@ def _parse_q_data(
             fl = [float(x.replace(b"D", b"E")) for x in v[5:]]
         except ValueError:
             raise fail(at, f"garbage in the grid header {b' '.join(v)[:120]!r}") from None
-        if not (1 <= lev <= 64 and min(mx, my, mz) >= 1) or not np.all(np.isfinite(fl)):
+        ok_size = min(mx, my, mz) >= 1 and max(mx, my, mz) <= 1 << 30
+        if not (1 <= lev <= 64 and ok_size) or not np.all(np.isfinite(fl)):
             raise fail(at, f"implausible header: level {lev}, size {mx}x{my}x{mz}, {fl}")
         if min(fl[3:]) <= 0:
             raise fail(at, f"cell size {_vec(fl[3:])} is not positive")
@@ -267,6 +281,7 @@ def _read_binary(
         del mm
 
 
+@reader
 def read_amrclaw_grids(
     path: str | os.PathLike, comp: int | None = None, max_level: int | None = None
 ) -> tuple[FrameInfo, list[ClawGrid]]:
@@ -278,7 +293,7 @@ def read_amrclaw_grids(
     grids = _parse_q(qpath, info, comp, max_level, binary)
     if binary:
         bpath = folder / f"fort.b{frame}"
-        if not bpath.is_file():
+        if not bpath.exists():
             raise fail(bpath, f"not found (fort.t says the frame is {info.format})")
         _read_binary(bpath, info, grids, comp, max_level)
     return info, grids
@@ -288,8 +303,11 @@ def _data_file(folder: Path, name: str) -> dict[str, list[str]]:
     """'value ... =: label' lines of a Clawpack .data file."""
     out: dict[str, list[str]] = {}
     path = folder / name
-    if not path.is_file():
+    if not path.exists():
         return out
+    size = regular_size(path, "Clawpack .data file")
+    if size > 1 << 24:
+        raise fail(path, f"{size} bytes is far too large for a Clawpack .data file")
     for line in path.read_text(errors="replace").splitlines():
         if "=:" in line:
             vals, label = line.split("=:", 1)
@@ -311,7 +329,10 @@ def _domain(folder: Path, grids: list[ClawGrid], source: str):  # noqa: ANN202
         if {"lower", "upper", "num_cells"} <= claw.keys():
             lower = np.array([float(v) for v in claw["lower"][:3]])
             upper = np.array([float(v) for v in claw["upper"][:3]])
-            ncell = np.array([int(v) for v in claw["num_cells"][:3]])
+            cells = [int(v) for v in claw["num_cells"][:3]]
+            if any(not 0 < c <= MAX_INDEX for c in cells):
+                raise fail(folder / "claw.data", f"num_cells {cells} out of range")
+            ncell = np.array(cells, dtype=np.int64)
             if lower.size == 3 and ncell.size == 3 and np.all(ncell > 0):
                 if not np.allclose((upper - lower) / ncell, dx0, rtol=1e-6, atol=0):
                     raise fail(
@@ -324,7 +345,10 @@ def _domain(folder: Path, grids: list[ClawGrid], source: str):  # noqa: ANN202
         raise fail(folder / "claw.data", "garbage in lower/upper/num_cells") from None
     lower = np.min([g.lower for g in g1], axis=0)
     upper = np.max([np.array(g.lower) + np.array(g.n) * dx0 for g in g1], axis=0)
-    return lower, dx0, np.rint((upper - lower) / dx0).astype(np.int64) - 1
+    cells = np.rint((upper - lower) / dx0)
+    if not np.all(np.isfinite(cells)) or np.any(cells > MAX_INDEX):
+        raise fail(source, f"the level-1 grids span {cells} cells, beyond 2^60")
+    return lower, dx0, cells.astype(np.int64) - 1
 
 
 def _ratios(folder: Path, dxs: list[np.ndarray], source: str) -> list[int]:
@@ -358,6 +382,7 @@ def _ratios(folder: Path, dxs: list[np.ndarray], source: str) -> list[int]:
     return out
 
 
+@reader
 def read_amrclaw(
     path: str | os.PathLike, field: str | int | None = None, max_level: int | None = None
 ) -> Hierarchy:
@@ -390,6 +415,12 @@ def read_amrclaw(
         if not np.allclose(g.dx, dxs[lev], rtol=1e-8, atol=0):
             raise fail(at, f"cell size {_vec(g.dx)} differs from the level's {_vec(dxs[lev])}")
         idx = (np.array(g.lower) - lower) / dxs[lev]
+        if not np.all(np.abs(idx) < MAX_INDEX):
+            raise fail(
+                at,
+                f"corner {_vec(g.lower)} lies {_vec(idx)} cells from the domain's "
+                "lower corner, beyond 2^60",
+            )
         lo = np.rint(idx)
         if np.any(np.abs(idx - lo) > _TOL):
             raise fail(at, f"corner {_vec(g.lower)} is not on the level's cell lattice {_vec(idx)}")

@@ -32,11 +32,12 @@ import os
 import zipfile
 import zlib
 from pathlib import Path
+from tokenize import TokenError
 
 import numpy as np
 
 from .._core import Hierarchy, HierarchyError
-from ._common import build, choose_field, fail, file_size
+from ._common import MAX_INDEX, MAX_LEVELS, build, choose_field, fail, file_size, reader
 
 FORMAT = "amrstitch-hierarchy"
 VERSION = 1
@@ -114,8 +115,20 @@ def _read_members(path: Path) -> dict[str, np.ndarray]:
         raise fail(path, f"not a valid .npz archive ({e})") from None
     except HierarchyError:
         raise
-    except (ValueError, OSError, zlib.error) as e:
-        raise fail(path, f"corrupt .npz archive ({e})") from None
+    except (
+        ValueError,
+        OSError,
+        zlib.error,
+        NotImplementedError,
+        SyntaxError,
+        TokenError,
+        KeyError,
+        TypeError,
+        OverflowError,
+    ) as e:
+        # numpy parses the .npy header with the tokenizer and literal_eval: garbage there
+        # surfaces as any of these.
+        raise fail(path, f"corrupt .npz archive ({type(e).__name__}: {e})") from None
     return out
 
 
@@ -128,6 +141,23 @@ def _get(path: Path, m: dict, key: str, kind: str, ndim: int) -> np.ndarray:
     return a
 
 
+def _ints(path: Path, key: str, a: np.ndarray, lo: int, hi: int) -> np.ndarray:
+    """An integer array as int64 after checking every entry lies in [lo, hi] (uint64
+    entries above 2^63 would otherwise wrap)."""
+    if a.size:
+        amin, amax = int(a.min()), int(a.max())  # Python ints: exact for uint64 too
+        if amin < lo or amax > hi:
+            bad = amin if amin < lo else amax
+            at = np.unravel_index(int(np.argmin(a) if amin < lo else np.argmax(a)), a.shape)
+            raise fail(
+                path,
+                f"array {key!r} entry {tuple(int(i) for i in at)} = {bad} is out "
+                f"of range [{lo}, {hi}]",
+            )
+    return a.astype(np.int64)
+
+
+@reader
 def read_npz(
     path: str | os.PathLike, field: str | int | None = None, max_level: int | None = None
 ) -> Hierarchy:
@@ -151,6 +181,11 @@ def read_npz(
     name = str(_get(p, m, "field", "U", 0))
     fields = [str(f) for f in _get(p, m, "fields", "U", 1)] or [name]
     time = float(_get(p, m, "time", "f", 0))
+    levels = _ints(p, "levels", levels, 0, MAX_LEVELS - 1)
+    boxes = _ints(p, "boxes", boxes, -MAX_INDEX, MAX_INDEX)
+    domain = _ints(p, "domain", domain, -MAX_INDEX, MAX_INDEX)
+    ratios = _ints(p, "ratios", ratios, 2, 2**52)
+    offsets = _ints(p, "offsets", offsets, 0, 2**62)
     n = len(levels)
     if origin.shape != (3,) or dx0.shape != (3,) or domain.shape != (2, 3):
         raise fail(p, "origin and dx0 need 3 values, domain (2, 3)")

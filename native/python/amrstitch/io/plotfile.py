@@ -25,6 +25,7 @@ and are checked against the Header's.
 
 from __future__ import annotations
 
+import bisect
 import os
 import re
 from collections.abc import Mapping, Sequence
@@ -37,6 +38,7 @@ from .._core import Hierarchy
 from ._common import (
     MAX_BOXES,
     MAX_FIELDS,
+    MAX_INDEX,
     MAX_LEVELS,
     Lines,
     box_str,
@@ -44,6 +46,7 @@ from ._common import (
     choose_field,
     fail,
     file_size,
+    reader,
     where,
 )
 
@@ -96,6 +99,8 @@ def _parse_box(lines: Lines, text: str, what: str) -> tuple[list[int], list[int]
     if not m:
         raise lines.error(f"expected {what} like ((0,0,0) (7,7,7) (0,0,0)), found {text[:80]!r}")
     v = [int(x) for x in m.groups()]
+    if any(abs(x) > MAX_INDEX for x in v):
+        raise lines.error(f"{what} has indices beyond 2^60: {text[:80]!r}")
     if any(v[6:9]):
         raise lines.error(f"{what} is not cell-centred (type {tuple(v[6:9])})")
     return v[0:3], v[3:6]
@@ -122,6 +127,7 @@ def _parse_ratios(lines: Lines, need: int) -> list[int]:
     return vals[:need]  # AMReX may list one more than the finest level needs
 
 
+@reader
 def read_header(path: str | os.PathLike, max_level: int | None = None) -> PlotfileHeader:
     """Parse Header and the Cell_H of levels <= max_level; no data is read."""
     folder = Path(path)
@@ -175,7 +181,7 @@ def read_header(path: str | os.PathLike, max_level: int | None = None) -> Plotfi
         cell_h = (folder / (rel + "_H")).resolve()
         if folder.resolve() not in cell_h.parents:
             raise lines.error(f"level {lev} data path {rel!r} leaves the plotfile folder")
-        level = read_cell_h(cell_h, lev, len(fields))
+        level = read_cell_h(cell_h, lev, len(fields), ngrids)
         if len(level.boxes) != ngrids:
             raise fail(
                 cell_h, f"level {lev}: {len(level.boxes)} boxes, but the Header says {ngrids}"
@@ -205,9 +211,18 @@ def _minmax_block(lines: Lines, n: int, ncomp: int, what: str) -> np.ndarray | N
     return vals.reshape(n, ncomp)
 
 
-def read_cell_h(path: Path, level: int, nfields: int) -> PlotfileLevel:
-    """Parse one Level_N/Cell_H (VisMF header version 1)."""
-    lines = Lines(path)
+def cell_h_limit(ngrids: int, ncomp: int) -> int:
+    """Most bytes a Cell_H of ngrids boxes and ncomp components can need: a box line and a
+    FabOnDisk line (each well under 200 bytes with 2^60 indices) and a min and a max line
+    of ncomp numbers (at most 30 characters each) per box, plus the short head."""
+    return 4096 + ngrids * (400 + 2 * 32 * ncomp)
+
+
+def read_cell_h(path: Path, level: int, nfields: int, ngrids: int | None = None) -> PlotfileLevel:
+    """Parse one Level_N/Cell_H (VisMF header version 1); with ngrids (the Header's box
+    count) the file is refused if it is larger than such a Cell_H can be."""
+    limit = cell_h_limit(ngrids, nfields) if ngrids is not None else None
+    lines = Lines(path, limit=limit)
     version = lines.int("VisMF version", 0, 100)
     if version != 1:
         raise lines.error(f"VisMF header version {version} not supported (plotfiles use 1)")
@@ -272,6 +287,17 @@ class _FabReader:
     def __init__(self) -> None:
         self.handles: dict[Path, object] = {}
         self.sizes: dict[Path, int] = {}
+        self.starts: dict[Path, list[int]] = {}  # sorted FAB offsets in each data file
+
+    def _next_start(self, lev: PlotfileLevel, path: Path, offset: int, size: int) -> int:
+        """Where the next FAB after `offset` starts in the file (its size if none)."""
+        if path not in self.starts:
+            self.starts[path] = sorted(
+                o for f, o in zip(lev.files, lev.offsets, strict=True) if f == path.name
+            )
+        starts = self.starts[path]
+        i = bisect.bisect_right(starts, offset)
+        return starts[i] if i < len(starts) else size
 
     def close(self) -> None:
         for f in self.handles.values():
@@ -291,7 +317,7 @@ class _FabReader:
         lo, hi = lev.boxes[b]
         at = where(source, lev.level, b, lo, hi)
         path = lev.cell_h.parent / lev.files[b]
-        if not path.is_file():
+        if not path.exists():
             raise fail(at, f"data file {path} does not exist")
         f, size = self._open(path)
         offset = lev.offsets[b]
@@ -310,6 +336,8 @@ class _FabReader:
             raise fail(at, f"FAB in {path.name} is not cell-centred")
         if ncomp != lev.ncomp:
             raise fail(at, f"FAB in {path.name} has {ncomp} components, Cell_H says {lev.ncomp}")
+        if any(abs(v) > MAX_INDEX for v in g[:6]):
+            raise fail(at, f"FAB box in {path.name} has indices beyond 2^60")
         if np.any(flo > lo) or np.any(fhi < hi):
             raise fail(
                 at,
@@ -324,13 +352,48 @@ class _FabReader:
                 at,
                 f"{path.name} is truncated: the FAB needs bytes up to {need}, the file has {size}",
             )
+        nxt = self._next_start(lev, path, offset, size)
+        if need > nxt:
+            raise fail(
+                at,
+                f"the FAB in {path.name} claims {dtype.itemsize}-byte reals, so its data would "
+                f"end at byte {need}, past the next FAB (or the file's end) at {nxt}",
+            )
+        if dtype.itemsize == 4 and nxt - start == 2 * (need - start):
+            raise fail(
+                at,
+                f"the FAB header in {path.name} claims float32, but the space up to the next "
+                f"FAB (or the file's end) holds exactly twice that: the data is float64",
+            )
         f.seek(start + comp * ncells * dtype.itemsize)
         raw = np.fromfile(f, dtype=dtype, count=ncells)
         if raw.size != ncells:
             raise fail(at, f"{path.name}: short read ({raw.size} of {ncells} values)")
         block = raw.reshape(shape, order="F")
         s = tuple(slice(int(a), int(b) + 1) for a, b in zip(lo - flo, hi - flo, strict=True))
-        return np.asarray(block[s], dtype=np.float64)
+        out = np.asarray(block[s], dtype=np.float64)
+        exact_box = lev.nghost == 0 and np.array_equal(flo, lo) and np.array_equal(fhi, hi)
+        if exact_box and lev.mins is not None and lev.maxs is not None:
+            _check_min_max(at, path.name, out, lev.mins[b, comp], lev.maxs[b, comp])
+        return out
+
+
+def _check_min_max(at: str, name: str, data: np.ndarray, lo: float, hi: float) -> None:
+    """The values must span what Cell_H records for the box: a wrong real format or
+    byte order in the FAB header would otherwise load garbage without a word."""
+    finite = data[np.isfinite(data)]
+    if finite.size == 0 or not (np.isfinite(lo) and np.isfinite(hi)):
+        return
+    dmin, dmax = float(finite.min()), float(finite.max())
+    # Cell_H prints 17 digits (older writers fewer): allow 1e-5 of the box's magnitude.
+    tol = 1e-5 * max(abs(lo), abs(hi), abs(dmin), abs(dmax)) + 1e-300
+    if abs(dmin - lo) > tol or abs(dmax - hi) > tol:
+        raise fail(
+            at,
+            f"values in {name} span [{dmin:.6g}, {dmax:.6g}], but Cell_H records "
+            f"[{lo:.6g}, {hi:.6g}] for this box: the FAB header's real format or byte order "
+            "does not match its data",
+        )
 
 
 def _check_geometry(header: PlotfileHeader, source: str) -> None:
@@ -358,6 +421,7 @@ def _check_geometry(header: PlotfileHeader, source: str) -> None:
             )
 
 
+@reader
 def read_plotfile(
     path: str | os.PathLike, field: str | int | None = None, max_level: int | None = None
 ) -> Hierarchy:
