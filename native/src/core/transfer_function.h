@@ -35,6 +35,13 @@ class TransferFunction {
     double vmax() const { return vmax_; }
     bool log_scale() const { return log_; }
     double unit() const { return unit_; }
+    // The same function with alpha referring to another length (the renderer's frame
+    // units); unlike the constructor, any unit >= 0 is taken as it is.
+    TransferFunction with_unit(double unit) const {
+        TransferFunction t = *this;
+        t.unit_ = unit;
+        return t;
+    }
 
     // Interpolated straight (not premultiplied) colour and alpha at a data value.
     inline void lookup(double value, double out[4]) const {
