@@ -92,3 +92,20 @@ def test_camera_too_imprecise_for_the_cells_is_an_error(origin):
         r"data's finest cells .* limit is 1e-3",
     ):
         render(h, cam, tf)
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e300])
+def test_ray_ranges_are_world_distances_at_any_scale(scale):
+    # depth (t along each camera ray) and the clip box are world quantities: scaled with
+    # the scene they cut the same image.
+    h1, cam1, tf1 = scene(1.0)
+    h, cam, tf = scene(scale)
+    depth = np.full((32, 32), 14.0)
+    box = ((2.0, 1.5, 2.5), (6.5, 6.0, 5.5))
+    ref = amrstitch.render_image(amrstitch.Mesh(h1), cam1, tf1, depth=depth, clip=box)
+    out = amrstitch.render_image(
+        amrstitch.Mesh(h), cam, tf, depth=depth * scale, clip=tuple(np.array(box) * scale)
+    )
+    full = amrstitch.render_image(amrstitch.Mesh(h1), cam1, tf1)
+    assert 0.01 < np.abs(full.image - ref.image).max()  # the range does cut
+    assert np.abs(out.image - ref.image).max() < 1e-6

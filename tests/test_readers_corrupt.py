@@ -538,7 +538,9 @@ def garbage_npy_header(path, header):
 
 ISSUE12_NPZ = {
     "level stored as uint64 above 2^63": (
-        lambda p: rewrite_npz(p, levels=lambda v: np.where(v == 1, 2**63 + 1, v).astype("u8")),
+        lambda p: rewrite_npz(
+            p, levels=lambda v: np.where(v == 1, np.uint64(2**63 + 1), v.astype("u8"))
+        ),
         [r"h\.npz: array 'levels' entry \(\d\,\) = 9223372036854775809 is out of range \[0, 63\]"],
     ),
     "boxes stored as uint64 near 2^64": (

@@ -31,7 +31,8 @@ auto run_interruptible(std::atomic<bool>& cancel, Fn&& fn,
         py::gil_scoped_release release;
         std::thread worker;
         try {
-            worker = std::thread(std::move(task));
+            // By reference: if the thread cannot start, the task is still here to run.
+            worker = std::thread([&task] { task(); });
         } catch (const std::system_error&) {
             // No thread to spare: run here, without signal polling.
             task();

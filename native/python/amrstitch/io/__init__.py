@@ -32,6 +32,8 @@ def detect_format(path: str | os.PathLike) -> str:
     p = Path(path)
     if not p.exists():
         raise fail(p, "no such file or folder")
+    if _CLAW.fullmatch(p.name):  # even when it is not a file: the reader says what is wrong
+        return "amrclaw"
     if p.is_dir():
         if (p / "Header").exists():  # whether it is readable, read_header says
             return "plotfile"

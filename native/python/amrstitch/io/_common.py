@@ -108,7 +108,7 @@ def regular_size(path: Path, what: str = "file") -> int:
     try:
         st = os.stat(path)
     except OSError as e:
-        raise fail(path, f"cannot open: {e.strerror or e}") from None
+        raise fail(path, f"cannot read: {e.strerror or e}") from None
     if stat.S_ISDIR(st.st_mode):
         raise fail(path, f"is a directory, expected a {what}")
     if not stat.S_ISREG(st.st_mode):
@@ -124,7 +124,7 @@ def read_text(path: Path, limit: int = MAX_HEADER_BYTES) -> str:
         raise fail(path, f"header file is {size} bytes, more than the {limit} it can need")
     try:
         with open(path, "rb") as f:
-            data = f.read(limit + 1)
+            data = f.read(size + 1)  # read(n) allocates n bytes up front: ask for no more
     except OSError as e:
         raise fail(path, f"cannot read: {e.strerror or e}") from None
     if len(data) > limit:
