@@ -414,7 +414,8 @@ def read_amrclaw(
         at = where(source, lev, b) + f" (grid_number {g.number})"
         if not np.allclose(g.dx, dxs[lev], rtol=1e-8, atol=0):
             raise fail(at, f"cell size {_vec(g.dx)} differs from the level's {_vec(dxs[lev])}")
-        idx = (np.array(g.lower) - lower) / dxs[lev]
+        with np.errstate(over="ignore", invalid="ignore"):  # inf is refused just below
+            idx = (np.array(g.lower) - lower) / dxs[lev]
         if not np.all(np.abs(idx) < MAX_INDEX):
             raise fail(
                 at,
