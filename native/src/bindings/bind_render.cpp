@@ -7,6 +7,7 @@
 #include <string>
 
 #include "bindings/bindings.h"
+#include "bindings/interruptible.h"
 #include "core/renderer.h"
 
 namespace py = pybind11;
@@ -166,11 +167,10 @@ and `cancelled` is True.
                 if (index < 0 || index >= r.num_passes()) {
                     throw py::index_error("pass index out of range");
                 }
-                PassResult res;
-                {
-                    py::gil_scoped_release release;
-                    res = r.render_pass(index, control.get());
-                }
+                // Ctrl-C cancels the pass and raises KeyboardInterrupt (interruptible.h).
+                if (!control) control = std::make_shared<RenderControl>();
+                PassResult res = run_interruptible(
+                    control->cancel, [&] { return r.render_pass(index, control.get()); });
                 if (!res.complete) return py::none();
                 const std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(r.height()),
                                                      static_cast<py::ssize_t>(r.width()),

@@ -33,6 +33,9 @@
 
 namespace amrstitch {
 
+// Midpoint sums converge as 1/n^2: far beyond this the error is rounding, not quadrature.
+constexpr int kMaxSamplesPerCell = 4096;
+
 // Shared with a UI thread: cancel() stops a pass between tiles; progress is the
 // fraction of the current pass's tiles done.
 struct RenderControl {
