@@ -5,6 +5,7 @@
 #   bash .ci/dev.sh build     set up and build wheels + extension zip only
 #   bash .ci/dev.sh devbuild  fast in-place build of amrstitch._core (PYTHONPATH=native/python)
 #   bash .ci/dev.sh lint      ruff + clang-format checks
+#   bash .ci/dev.sh ctest     C++ unit tests (native/tests), debug build with DCHECKs
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -79,7 +80,28 @@ lint() {
     .venv/bin/ruff check .
     .venv/bin/ruff format --check .
     git ls-files -co --exclude-standard 'native/src/*.cpp' 'native/src/*.h' \
-        | xargs .venv/bin/clang-format --dry-run --Werror
+        'native/tests/*.cpp' 'native/tests/*.h' | xargs .venv/bin/clang-format --dry-run --Werror
+}
+
+# GoogleTest for the C++ tests, from Debian (installed once).
+ensure_gtest() {
+    [ -f /usr/include/gtest/gtest.h ] && return 0
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libgtest-dev >/dev/null
+}
+
+# cmake_tests DIR CMAKE_ARGS...: configure (once) and build the C++ tests in build/DIR.
+cmake_tests() {
+    local dir=build/$1; shift
+    ensure_gtest
+    cmake -S native -B "$dir" -G Ninja -DAMRSTITCH_TESTS=ON -DAMRSTITCH_DCHECKS=ON "$@" >/dev/null
+    cmake --build "$dir" -j 2
+}
+
+# The C++ unit tests in a plain debug build (assertions on), through ctest.
+ctest_debug() {
+    cmake_tests ctest -DCMAKE_BUILD_TYPE=Debug -DAMRSTITCH_MODULE=OFF
+    ctest --test-dir build/ctest --output-on-failure -j 2
 }
 
 case "${1:-}" in
@@ -98,6 +120,7 @@ case "${1:-}" in
         ;;
     build) setup; build_wheels; build_extension ;;
     devbuild) devbuild ;;
+    ctest) ctest_debug ;;
     lint) lint ;;
-    *) sed -n '2,8p' "$0"; exit 2 ;;
+    *) sed -n '2,9p' "$0"; exit 2 ;;
 esac

@@ -50,12 +50,15 @@ Vec3 invert_cell_map(const Vec3* p, const Vec3& x, Vec3 s) {
         s = {clamp01(u + d0), clamp01(v + d1), clamp01(w + d2)};
         if (std::fabs(d0) + std::fabs(d1) + std::fabs(d2) < 1e-13) break;
     }
+    // Also false for NaN (clamp01 passes NaN through): a NaN position or guess.
+    AMRSTITCH_DCHECK(s[0] >= 0 && s[0] <= 1 && s[1] >= 0 && s[1] <= 1 && s[2] >= 0 && s[2] <= 1);
     return s;
 }
 
 void integrate_cell(const Ray& r, const CellHit& hit, const Vec3* position, const double* value,
                     const Shading& sh, Accum& acc) {
     const int n = sh.samples;
+    AMRSTITCH_DCHECK(n >= 1);
     const double ds = (hit.t1 - hit.t0) / n;
     if (!(ds > 0)) return;
     double c[4];

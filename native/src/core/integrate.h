@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "core/check.h"
 #include "core/ray_cell.h"
 #include "core/segment.h"
 #include "core/transfer_function.h"
@@ -58,12 +59,22 @@ inline double trilinear(const double* v, double u, double w1, double w2) {
     return e + w2 * (f - e);
 }
 
+// Debug checks: cube parameter u of axis k at ray parameter t lies in [0, 1] up to the
+// rounding of the coordinates it came from.
+inline bool param_in_cube(const Ray& r, double t, const Vec3& lo, const Vec3& inv, int k,
+                          double u) {
+    const double scale = (std::fabs(r.o[k]) + std::fabs(t * r.d[k]) + std::fabs(lo[k])) * inv[k];
+    const double tol = 1e-9 * (1.0 + scale);
+    return u >= -tol && u <= 1.0 + tol;
+}
+
 // [ta, tb] inside an axis-aligned cube with lower corner lo and 1/size inv; its
 // parameters are exactly linear in position, so sampled values are exact. The caller
 // has already skipped transparent cells (Shading::skip), once per cell.
 inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, const Vec3& inv,
                           const double* v, const Shading& sh, Accum& acc) {
     const int n = sh.samples;
+    AMRSTITCH_DCHECK(n >= 1);
     const double ds = (tb - ta) / n;
     if (!(ds > 0)) return;
     double c[4];
@@ -72,6 +83,10 @@ inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, co
         const double u0 = (r.o[0] + t * r.d[0] - lo[0]) * inv[0];
         const double u1 = (r.o[1] + t * r.d[1] - lo[1]) * inv[1];
         const double u2 = (r.o[2] + t * r.d[2] - lo[2]) * inv[2];
+        // [ta, tb] must lie in this cube: the caller's march chose it.
+        AMRSTITCH_DCHECK(param_in_cube(r, t, lo, inv, 0, u0) &&
+                         param_in_cube(r, t, lo, inv, 1, u1) &&
+                         param_in_cube(r, t, lo, inv, 2, u2));
         sh.shade(trilinear(v, u0, u1, u2), c);
         acc.sample(c, ds * sh.inv_unit);
     }

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <utility>
 
+#include "core/check.h"
+
 namespace amrstitch {
 namespace {
 
@@ -137,6 +139,7 @@ int intersect_cell(const Ray& r, const CellGeometry& cell, const CellTriangles& 
     edges.v = v;
     Hit hits[12];
     int n = 0;
+    AMRSTITCH_DCHECK(tris.count <= 12);
     for (int i = 0; i < tris.count; ++i) triangle(r, cell, v, tris.tri[i], edges, hits, n);
     if (n < 2) return 0;
     int fronts = 0;
@@ -158,6 +161,7 @@ int intersect_cell(const Ray& r, const CellGeometry& cell, const CellTriangles& 
         if (hits[i].front) {
             if (open < 0) open = i;
         } else if (open >= 0) {
+            AMRSTITCH_DCHECK(hits[open].t <= hits[i].t);  // paired along t
             out[count++] = {hits[open].t, hits[i].t, hits[open].s, hits[i].s};
             open = -1;
             if (count == 6) break;

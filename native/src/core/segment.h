@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "core/check.h"
+
 namespace amrstitch {
 
 // A piece [t0, t1] of one pixel's ray with its transparency T and emission E (rgb,
@@ -26,6 +28,7 @@ struct Accum {
     double E[3] = {0.0, 0.0, 0.0};
 
     inline void merge(double T2, const double* E2) {
+        AMRSTITCH_DCHECK(T2 >= 0.0 && T2 <= 1.0);
         for (int k = 0; k < 3; ++k) E[k] += T * E2[k];
         T *= T2;
     }
@@ -35,6 +38,7 @@ struct Accum {
     inline void sample(const double* c, double ds) {
         const double a = c[3];
         if (!(ds > 0) || !(a > 0)) return;
+        AMRSTITCH_DCHECK(a <= 1.0);  // the transfer function and level weights clamp alpha
         double o = 1.0;
         if (a < 1.0) {
             // log1p(-a) and -expm1(x) by short series where they are small (relative
@@ -61,6 +65,7 @@ struct Accum {
         E[1] += w * c[1];
         E[2] += w * c[2];
         T *= 1.0 - o;
+        AMRSTITCH_DCHECK(o >= 0.0 && o <= 1.0 && T >= 0.0);
     }
 };
 

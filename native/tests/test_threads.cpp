@@ -1,0 +1,163 @@
+// The multithreaded parts, driven from C++ so that ThreadSanitizer sees every thread:
+// the thread pool, a render with several threads (equal bit for bit to one thread), a
+// render cancelled from another thread, and concurrent first use of the Mesh's lazy
+// lookup tables. `.ci/dev.sh sanitize` runs these (Threads.*) under TSan.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "core/camera.h"
+#include "core/hierarchy.h"
+#include "core/mesh.h"
+#include "core/renderer.h"
+#include "core/thread_pool.h"
+#include "core/transfer_function.h"
+
+namespace amrstitch {
+namespace {
+
+// Two levels (ratio 2): level 0 is 8^3 cells of size 1, level 1 refines the level-0
+// cells 2..5 (one cell of buffer to the boundary of level 0 on every side, as nesting
+// needs). The field is smooth, so every cell carries colour.
+std::shared_ptr<const Hierarchy> two_levels() {
+    HierarchyInfo info;
+    info.source = "<test>";
+    HierarchyBuilder b({0, 0, 0}, {1, 1, 1}, {2}, IndexBox{{0, 0, 0}, {7, 7, 7}}, info);
+    const auto fill = [&](int level, const IndexBox& box) {
+        const double dx = level == 0 ? 1.0 : 0.5;
+        double* v = b.add_box_uninitialised(level, box);
+        for (int64_t k = box.lo[2]; k <= box.hi[2]; ++k)
+            for (int64_t j = box.lo[1]; j <= box.hi[1]; ++j)
+                for (int64_t i = box.lo[0]; i <= box.hi[0]; ++i) {
+                    const double x = (i + 0.5) * dx, y = (j + 0.5) * dx, z = (k + 0.5) * dx;
+                    *v++ = 1.0 + std::sin(0.7 * x) * std::cos(0.5 * y) + 0.1 * z;
+                }
+    };
+    fill(0, IndexBox{{0, 0, 0}, {7, 7, 7}});
+    fill(1, IndexBox{{4, 4, 4}, {11, 11, 11}});
+    return b.finish();
+}
+
+TransferFunction ramp() {
+    return TransferFunction({{0.1, 0.2, 0.9, 0.05}, {0.9, 0.9, 0.1, 0.3}, {1.0, 0.2, 0.1, 0.6}},
+                            0.0, 2.2, false);
+}
+
+RenderSettings settings(int threads) {
+    RenderSettings s;
+    s.threads = threads;
+    s.tile_size = 8;  // many tiles for a small image: threads really share the work
+    s.mapping = Mapping::Exact;
+    return s;
+}
+
+Camera view() { return Camera::look_at({12, -9, 10}, {4, 4, 4}, {0, 0, 1}, 40, 64, 48); }
+
+TEST(Threads, ParallelForRunsEveryItemOnce) {
+    std::vector<std::atomic<int>> seen(1000);
+    parallel_for(seen.size(), 4, [&](size_t i, int worker) {
+        ASSERT_GE(worker, 0);
+        ASSERT_LT(worker, 4);
+        seen[i].fetch_add(1);
+    });
+    for (const auto& s : seen) EXPECT_EQ(s.load(), 1);
+}
+
+TEST(Threads, ParallelForRethrowsTheFirstError) {
+    std::atomic<int> ran{0};
+    EXPECT_THROW(parallel_for(1000, 4,
+                              [&](size_t i, int) {
+                                  ran.fetch_add(1);
+                                  if (i == 10) throw std::runtime_error("item 10");
+                              }),
+                 std::runtime_error);
+    EXPECT_LT(ran.load(), 1000);  // the others stop taking new items
+}
+
+TEST(Threads, RenderWithFourThreadsEqualsOneThread) {
+    const auto h = two_levels();
+    const Mesh mesh(h, -1);
+    const TransferFunction tf = ramp();
+    const Renderer one(mesh, view(), tf, settings(1));
+    const Renderer four(mesh, view(), tf, settings(4));
+    ASSERT_EQ(one.num_passes(), 2);
+    for (int pass = 0; pass < one.num_passes(); ++pass) {
+        const PassResult a = one.render_pass(pass, nullptr);
+        const PassResult b = four.render_pass(pass, nullptr);
+        ASSERT_EQ(a.image.size(), b.image.size());
+        EXPECT_EQ(a.image, b.image) << "pass " << pass;
+        EXPECT_EQ(a.stats.segments, b.stats.segments);
+        double alpha = 0;
+        for (size_t i = 3; i < a.image.size(); i += 4) alpha += a.image[i];
+        EXPECT_GT(alpha, 10.0);  // the volume is really on screen
+    }
+}
+
+TEST(Threads, WatertightCheckWithFourThreads) {
+    const auto h = two_levels();
+    const Mesh mesh(h, -1);
+    RenderSettings s = settings(4);
+    s.check_watertight = true;
+    const Renderer r(mesh, view(), ramp(), s);
+    const PassResult res = r.render_pass(r.num_passes() - 1, nullptr);
+    EXPECT_TRUE(res.stats.watertight_checked);
+    EXPECT_EQ(res.stats.unchained_pixels, 0u);
+}
+
+TEST(Threads, CancelFromAnotherThreadStopsThePass) {
+    const auto h = two_levels();
+    const Mesh mesh(h, -1);
+    const Renderer r(mesh, view(), ramp(), settings(4));
+    RenderControl control;
+    std::thread canceller([&] {
+        while (control.progress.load() == 0.0) std::this_thread::yield();
+        control.cancel = true;
+    });
+    const PassResult res = r.render_pass(r.num_passes() - 1, &control);
+    canceller.join();
+    // Either the pass finished before the flag was seen, or it says it is incomplete
+    // (and then not every tile reported progress). A fresh control renders it all.
+    if (!res.complete) {
+        EXPECT_LT(control.progress.load(), 1.0);
+    }
+    EXPECT_EQ(res.image.size(), 64u * 48u * 4u);
+    RenderControl fresh;
+    EXPECT_TRUE(r.render_pass(r.num_passes() - 1, &fresh).complete);
+}
+
+TEST(Threads, ConcurrentFirstSampleOfTheMesh) {
+    const auto h = two_levels();
+    const Mesh serial_mesh(h, -1), shared_mesh(h, -1);
+    std::vector<Vec3> points;
+    for (int i = 0; i < 400; ++i) {
+        points.push_back({0.6 + 6.8 * ((i * 37) % 101) / 101.0, 0.6 + 6.8 * ((i * 53) % 97) / 97.0,
+                          0.6 + 6.8 * ((i * 71) % 89) / 89.0});
+    }
+    std::vector<double> want(points.size());
+    for (size_t i = 0; i < points.size(); ++i) want[i] = serial_mesh.sample(points[i]);
+    // Four threads make the first calls at once: the lookup tables and dual blocks are
+    // built lazily under std::call_once.
+    std::vector<double> got(points.size());
+    std::vector<std::thread> pool;
+    for (int w = 0; w < 4; ++w) {
+        pool.emplace_back([&, w] {
+            (void)shared_mesh.dual_blocks();
+            for (size_t i = static_cast<size_t>(w); i < points.size(); i += 4) {
+                got[i] = shared_mesh.sample(points[i]);
+            }
+        });
+    }
+    for (auto& t : pool) t.join();
+    for (size_t i = 0; i < points.size(); ++i) {
+        EXPECT_FALSE(std::isnan(want[i])) << i;
+        EXPECT_EQ(got[i], want[i]) << i;
+    }
+}
+
+}  // namespace
+}  // namespace amrstitch
