@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "core/check.h"
 #include "core/ray_cell.h"
 #include "core/segment.h"
 #include "core/transfer_function.h"
@@ -70,12 +71,22 @@ inline double slab_in_range(const Ray& r, double ta, double tb, double ds, int i
 // Does [ta, tb] pass a limit of the ray's range (some slab is cut or dropped)?
 inline bool crosses_range(const Ray& r, double ta, double tb) { return ta < r.cut0 || tb > r.cut1; }
 
+// Debug checks: cube parameter u of axis k at ray parameter t lies in [0, 1] up to the
+// rounding of the coordinates it came from.
+inline bool param_in_cube(const Ray& r, double t, const Vec3& lo, const Vec3& inv, int k,
+                          double u) {
+    const double scale = (std::fabs(r.o[k]) + std::fabs(t * r.d[k]) + std::fabs(lo[k])) * inv[k];
+    const double tol = 1e-9 * (1.0 + scale);
+    return u >= -tol && u <= 1.0 + tol;
+}
+
 // [ta, tb] inside an axis-aligned cube with lower corner lo and 1/size inv; its
 // parameters are exactly linear in position, so sampled values are exact. The caller
 // has already skipped transparent cells (Shading::skip), once per cell.
 inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, const Vec3& inv,
                           const double* v, const Shading& sh, Accum& acc) {
     const int n = sh.samples;
+    AMRSTITCH_DCHECK(n >= 1);
     const double ds = (tb - ta) / n;
     if (!(ds > 0)) return;
     const bool cut = crosses_range(r, ta, tb);
@@ -87,6 +98,10 @@ inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, co
         const double u0 = (r.o[0] + t * r.d[0] - lo[0]) * inv[0];
         const double u1 = (r.o[1] + t * r.d[1] - lo[1]) * inv[1];
         const double u2 = (r.o[2] + t * r.d[2] - lo[2]) * inv[2];
+        // [ta, tb] must lie in this cube: the caller's march chose it.
+        AMRSTITCH_DCHECK(param_in_cube(r, t, lo, inv, 0, u0) &&
+                         param_in_cube(r, t, lo, inv, 1, u1) &&
+                         param_in_cube(r, t, lo, inv, 2, u2));
         sh.shade(trilinear(v, u0, u1, u2), c);
         acc.sample(c, len * sh.inv_unit);
     }
