@@ -1,9 +1,18 @@
 """The thin bpy layer of AMR Stitch: each module registers its own classes."""
 
-from . import cli, dataset, ops_import, ops_render, ops_settings, panels, properties
+from . import (
+    cli,
+    dataset,
+    ops_import,
+    ops_render,
+    ops_settings,
+    ops_volume,
+    panels,
+    properties,
+)
 
 # Registration order: properties first (operators and panels use them), CLI last.
-_MODULES = (properties, dataset, ops_import, ops_settings, ops_render, panels, cli)
+_MODULES = (properties, dataset, ops_import, ops_settings, ops_render, ops_volume, panels, cli)
 
 
 def register() -> None:

@@ -20,8 +20,8 @@ class RenderSnapshot:
     path: str
     field: str | None
     max_level: int | None
-    view: np.ndarray
-    projection: np.ndarray
+    view: np.ndarray | None
+    projection: np.ndarray | None
     width: int
     height: int
     rgba: np.ndarray
@@ -42,14 +42,22 @@ def active_dataset(scene: bpy.types.Scene) -> bpy.types.Collection | None:
     return coll if coll is not None and coll.amr.is_dataset else None
 
 
-def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -> RenderSnapshot:
-    """Read the dataset's settings and the scene camera (call on the main thread)."""
+def snapshot(
+    scene: bpy.types.Scene, coll: bpy.types.Collection | None = None, with_camera: bool = True
+) -> RenderSnapshot:
+    """Read the dataset's settings and the scene camera (call on the main thread).
+
+    with_camera=False: the transfer function and levels only (view and projection None).
+    """
     coll = coll or active_dataset(scene)
     if coll is None:
         raise ValueError("No AMR dataset in the scene (File > Import > AMR Hierarchy)")
     s = coll.amr
     data_to_world = s.root.matrix_world.copy() if s.root else None
-    view, projection, width, height = camera.camera_matrices(scene, data_to_world)
+    view = projection = None
+    width = height = 0
+    if with_camera:
+        view, projection, width, height = camera.camera_matrices(scene, data_to_world)
     # The ramp's alpha times density is extinction per world unit; the renderer wants
     # the opacity of a slab one data unit thick.
     data_unit = float(np.mean(data_to_world.to_scale())) if data_to_world else 1.0

@@ -16,24 +16,32 @@ namespace {
 
 using PointArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
+size_t checked_points(const PointArray& pts) {
+    if (pts.ndim() != 2 || pts.shape(1) != 3) throw py::value_error("points must be (N, 3)");
+    return static_cast<size_t>(pts.shape(0));
+}
+
+// fn(i, point) for every row i of an (N, 3) array, in parallel, without the GIL.
+template <typename Fn>
+void for_points(const PointArray& pts, Fn fn) {
+    const size_t n = checked_points(pts);
+    const double* in = pts.data();
+    py::gil_scoped_release release;
+    // Chunks of points, so the work per scheduled item outweighs the scheduling.
+    constexpr size_t kChunk = 512;
+    parallel_for((n + kChunk - 1) / kChunk, 0, [&](size_t chunk, int) {
+        for (size_t i = chunk * kChunk; i < std::min(n, (chunk + 1) * kChunk); ++i) {
+            fn(i, Vec3{in[3 * i], in[3 * i + 1], in[3 * i + 2]});
+        }
+    });
+}
+
 // fn(point) for every row of an (N, 3) array, in parallel, without the GIL.
 template <typename T, typename Fn>
 py::array_t<T> map_points(const PointArray& pts, Fn fn) {
-    if (pts.ndim() != 2 || pts.shape(1) != 3) throw py::value_error("points must be (N, 3)");
-    const size_t n = static_cast<size_t>(pts.shape(0));
-    py::array_t<T> out(static_cast<py::ssize_t>(n));
-    const double* in = pts.data();
+    py::array_t<T> out(static_cast<py::ssize_t>(checked_points(pts)));
     T* o = out.mutable_data();
-    {
-        py::gil_scoped_release release;
-        // Chunks of points, so the work per scheduled item outweighs the scheduling.
-        constexpr size_t kChunk = 512;
-        parallel_for((n + kChunk - 1) / kChunk, 0, [&](size_t chunk, int) {
-            for (size_t i = chunk * kChunk; i < std::min(n, (chunk + 1) * kChunk); ++i) {
-                o[i] = fn({in[3 * i], in[3 * i + 1], in[3 * i + 2]});
-            }
-        });
-    }
+    for_points(pts, [&](size_t i, const Vec3& p) { o[i] = fn(p); });
     return out;
 }
 
@@ -59,6 +67,25 @@ eight vertex references. The interpolant is continuous across every level bounda
                 return map_points<double>(pts, [&](const Vec3& p) { return mesh.sample(p); });
             },
             py::arg("points"), "Interpolated values at (N, 3) world points; NaN outside.")
+        .def(
+            "sample_with_levels",
+            [](const Mesh& mesh, const PointArray& pts) {
+                const size_t n = checked_points(pts);
+                py::array_t<double> values(static_cast<py::ssize_t>(n));
+                py::array_t<int32_t> levels(static_cast<py::ssize_t>(n));
+                double* v = values.mutable_data();
+                int32_t* lv = levels.mutable_data();
+                for_points(pts, [&](size_t i, const Vec3& p) {
+                    int level = -1;
+                    v[i] = mesh.sample(p, &level);
+                    lv[i] = level;
+                });
+                return py::make_tuple(values, levels);
+            },
+            py::arg("points"),
+            "(values, levels) at (N, 3) world points: the interpolated value (NaN outside) "
+            "and the level of the cell holding the point (-1 outside), whose opacity and "
+            "saturation weights apply there.")
         .def(
             "containing_cells",
             [](const Mesh& mesh, const PointArray& pts) {

@@ -414,9 +414,11 @@ int Mesh::locate_explicit(int l, const Vec3& p, double* value, bool count_all) c
     return found;
 }
 
-double Mesh::sample(const Vec3& p) const {
+double Mesh::sample(const Vec3& p, int* level) const {
     const Vec3& o = hierarchy_->origin();
+    if (level) *level = -1;
     for (int l = max_level_; l >= 0; --l) {
+        if (level) *level = l;
         const Level& lev = hierarchy_->level(l);
         Index3 c;
         Vec3 t;
@@ -450,6 +452,7 @@ double Mesh::sample(const Vec3& p) const {
         double value = 0;
         if (locate_explicit(l, p, &value, false) > 0) return value;
     }
+    if (level) *level = -1;
     return std::numeric_limits<double>::quiet_NaN();
 }
 

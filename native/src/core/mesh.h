@@ -102,8 +102,10 @@ class Mesh {
     CellCorners corners(const ExplicitCell& cell) const;
 
     // Interpolated value at world points (NaN outside every cell of the complete mesh).
-    // Thread-safe; the caller parallelises.
-    double sample(const Vec3& p) const;
+    // With `level`, also the level of the cell that holds p (-1 outside): the level whose
+    // opacity and saturation weights the renderer applies there. Thread-safe; the caller
+    // parallelises.
+    double sample(const Vec3& p, int* level = nullptr) const;
     // Number of complete-mesh cells containing p (1 inside the tiling, 0 outside).
     int containing_cells(const Vec3& p) const;
 
