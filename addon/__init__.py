@@ -3,6 +3,7 @@
 from . import (
     cli,
     dataset,
+    ops_composite,
     ops_import,
     ops_render,
     ops_settings,
@@ -12,7 +13,17 @@ from . import (
 )
 
 # Registration order: properties first (operators and panels use them), CLI last.
-_MODULES = (properties, dataset, ops_import, ops_settings, ops_render, ops_volume, panels, cli)
+_MODULES = (
+    properties,
+    dataset,
+    ops_import,
+    ops_settings,
+    ops_render,
+    ops_volume,
+    ops_composite,
+    panels,
+    cli,
+)
 
 
 def register() -> None:

@@ -100,6 +100,7 @@ class VIEW3D_PT_amr_render(_AMRPanel, bpy.types.Panel):
         layout.use_property_split = True
         layout.prop(context.scene.amr, "output_dir")
         layout.operator("amr.render", icon="RENDER_STILL")
+        layout.operator("amr.render_over_scene", icon="SCENE")
         layout.operator("amr.to_volume", icon="VOLUME_DATA")
 
 

@@ -94,8 +94,13 @@ def transfer_default() -> np.ndarray:
     return np.stack([pos, pos, pos, pos], axis=1)
 
 
-def passes(snap: RenderSnapshot, control: object) -> Iterator[object]:
-    """Load (cached), build the mesh (cached) and yield the renderer's passes."""
+def passes(
+    snap: RenderSnapshot, control: object, depth: np.ndarray | None = None
+) -> Iterator[object]:
+    """Load (cached), build the mesh (cached) and yield the renderer's passes.
+
+    depth: (H, W) t where each ray ends (opaque scene geometry), or None.
+    """
     import amrstitch
 
     mesh = dataset.mesh(snap.path, snap.field, snap.max_level)
@@ -113,6 +118,7 @@ def passes(snap: RenderSnapshot, control: object) -> Iterator[object]:
         mapping=snap.mapping,
         control=control,
         check_watertight=snap.check_watertight,
+        depth=depth,
     )
 
 

@@ -120,6 +120,31 @@ front of the eye (plane); from_matrices cameras clip to the projection's near/fa
             },
             py::arg("px"), py::arg("py"),
             "(origin, direction, tmin, tmax) of the ray through the centre of pixel (px, py).")
+        .def(
+            "rays",
+            [](const Camera& c) {
+                const py::ssize_t h = c.height(), w = c.width();
+                py::array_t<double> origins({h, w, py::ssize_t(3)});
+                py::array_t<double> directions({h, w, py::ssize_t(3)});
+                double* o = origins.mutable_data();
+                double* d = directions.mutable_data();
+                {
+                    py::gil_scoped_release release;
+                    for (py::ssize_t y = 0; y < h; ++y) {
+                        for (py::ssize_t x = 0; x < w; ++x) {
+                            const Ray r = c.ray(static_cast<int>(x), static_cast<int>(y));
+                            const py::ssize_t i = 3 * (y * w + x);
+                            for (int k = 0; k < 3; ++k) {
+                                o[i + k] = r.o[k];
+                                d[i + k] = r.d[k];
+                            }
+                        }
+                    }
+                }
+                return py::make_tuple(origins, directions);
+            },
+            "(origins, directions): (H, W, 3) arrays of every pixel's ray (unit directions), "
+            "row 0 at the top; t along them is what render(depth=...) takes.")
         .def("__repr__", [](const Camera& c) {
             return std::string("<amrstitch.Camera ") +
                    (c.is_orthographic() ? "orthographic " : "perspective ") +
