@@ -480,9 +480,11 @@ void Mesh::lattice_position(int l, const Vec3& p, Index3& c, Vec3& t) const {
     }
 }
 
-double Mesh::sample(const Vec3& p) const {
+double Mesh::sample(const Vec3& p, int* level) const {
+    if (level) *level = -1;
     if (far_outside(p)) return std::numeric_limits<double>::quiet_NaN();
     for (int l = max_level_; l >= 0; --l) {
+        if (level) *level = l;
         const Level& lev = hierarchy_->level(l);
         Index3 c;
         Vec3 t;
@@ -512,6 +514,7 @@ double Mesh::sample(const Vec3& p) const {
         double value = 0;
         if (locate_explicit(l, p, &value, false) > 0) return value;
     }
+    if (level) *level = -1;
     return std::numeric_limits<double>::quiet_NaN();
 }
 
