@@ -12,7 +12,19 @@ from __future__ import annotations
 import numpy as np
 import oracle
 import pytest
-from oracle_cases import FACES, FLOAT32, LINEAR, PASSES, View, compare, hierarchy, mesh
+from oracle_cases import (
+    FACES,
+    FLOAT32,
+    LINEAR,
+    PASSES,
+    View,
+    camera,
+    compare,
+    hierarchy,
+    mesh,
+    oracle_step,
+    transfer,
+)
 from test_camera import blender_like_projection
 
 import amrstitch
@@ -248,3 +260,54 @@ def test_shared_data_matches_oracle(v):
     diff, tol, r = compare(v)
     assert diff <= tol, (v.data, diff, tol)
     assert r.image[..., 3].max() > 0.05  # something is in view
+
+
+# --- ray ranges: depth limits and clip boxes ----------------------------------------------
+
+
+def _range_setup():
+    v = View("mixed_2_4")
+    h = hierarchy(v.data)
+    return v, h, camera(v), transfer(v), oracle.mesh_scene(h)
+
+
+def test_depth_limit_matches_oracle():
+    # Each pixel's ray ends somewhere between 15 % and 85 % of its way through the
+    # volume (cutting cells of every kind); one column has no limit (inf).
+    v, h, cam, tf, scene = _range_setup()
+    t0, t1 = oracle.clip_to_box(oracle.camera_rays(cam), scene.lo, scene.hi)
+    frac = (
+        np.linspace(0.15, 0.85, cam.width)[None, :] + 0.1 * np.sin(np.arange(cam.height))[:, None]
+    )
+    depth = np.where(t1 > t0, t0 + frac * (t1 - t0), 0.0)
+    depth[:, 3] = np.inf
+    ref = oracle.render(scene, cam, tf, oracle_step(v), depth=depth)
+    img = amrstitch.render_image(
+        mesh(v.data), cam, tf, samples_per_cell=v.samples, mapping="exact", depth=depth
+    ).image
+    full = amrstitch.render_image(mesh(v.data), cam, tf, samples_per_cell=v.samples).image
+    tol = 4 * ref.error.max() + PASSES + FLOAT32
+    diff = np.abs(img - ref.image).max()
+    assert diff <= tol, (diff, tol)
+    assert np.abs(img - full).max() > 100 * tol  # the limit matters in this view
+
+
+def test_clip_box_matches_oracle():
+    v, h, cam, tf, scene = _range_setup()
+    box = (np.array([0.3, 0.2, 0.35]), np.array([1.1, 0.9, 1.2]))
+    clipped = oracle.Scene(
+        scene.sample,
+        np.maximum(scene.lo, box[0]),
+        np.minimum(scene.hi, box[1]),
+        scene.level_of,
+        scene.min_level,
+        scene.planes,
+    )
+    ref = oracle.render(clipped, cam, tf, oracle_step(v))
+    img = amrstitch.render_image(
+        mesh(v.data), cam, tf, samples_per_cell=v.samples, mapping="exact",
+        clip=(tuple(box[0]), tuple(box[1])),
+    ).image  # fmt: skip
+    tol = 4 * ref.error.max() + PASSES + FLOAT32
+    diff = np.abs(img - ref.image).max()
+    assert diff <= tol, (diff, tol)
