@@ -385,6 +385,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--keep", action="store_true", help="keep the temporary build folder")
     ap.add_argument("--workdir", type=Path, help="build here and keep it (reused next time)")
     ap.add_argument("--jobs", type=int, default=2, help="build jobs (default 2)")
+    ap.add_argument("--skip", nargs="+", default=[], help="leave these mutations out")
+    ap.add_argument(
+        "--no-baseline", action="store_true", help="do not test the unmutated build first"
+    )
     ap.add_argument("--timeout", type=float, default=900, help="seconds per test run")
     ap.add_argument("--pytest", nargs=argparse.REMAINDER, default=[], help="extra pytest args")
     args = ap.parse_args(argv)
@@ -403,6 +407,7 @@ def main(argv: list[str] | None = None) -> int:
             print("unknown mutations:", *sorted(unknown))
             return 2
         chosen = [m for m in MUTATIONS if m.name in args.only]
+    chosen = [m for m in chosen if m.name not in args.skip]
     python = sys.executable
     if args.workdir:
         args.keep = True
@@ -424,11 +429,12 @@ def main(argv: list[str] | None = None) -> int:
         if not ok:
             print(log)
             return 2
-        status, dt, tail = run_tests(pkg, python, args.timeout, args.pytest)
-        print(f"unmutated: tests {status} in {dt:.0f} s", flush=True)
-        if status != "pass":
-            print(tail)
-            return 2
+        if not args.no_baseline:
+            status, dt, tail = run_tests(pkg, python, args.timeout, args.pytest)
+            print(f"unmutated: tests {status} in {dt:.0f} s", flush=True)
+            if status != "pass":
+                print(tail)
+                return 2
         for m in chosen:
             path = src / "src" / "core" / m.file
             original = path.read_text()
