@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # One entry point for everything the README's two commands do, and for developers.
 #   bash .ci/dev.sh demo      set up, build, render the sample scene into out/
-#   bash .ci/dev.sh test      set up, build, run lint and the whole test suite
+#   bash .ci/dev.sh test      set up, build, lint, the whole test suite, then sanitize + fuzz
 #   bash .ci/dev.sh build     set up and build wheels + extension zip only
 #   bash .ci/dev.sh devbuild  fast in-place build of amrstitch._core (PYTHONPATH=native/python)
 #   bash .ci/dev.sh lint      ruff + clang-format checks
 #   bash .ci/dev.sh ctest     C++ unit tests (native/tests), debug build with DCHECKs
+#   bash .ci/dev.sh sanitize  C++ tests + core Python tests under ASan/UBSan, C++ tests under TSan
+#   bash .ci/dev.sh fuzz      each reader's fuzz target for AMRSTITCH_FUZZ_SECONDS (default 20)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -40,7 +42,7 @@ venv() {
 
 setup() {
     venv .venv 3.13 "${BUILD_TOOLS[@]}" "bpy==5.2.*" "openimageio>=3" ruff "clang-format==19.*" \
-        matplotlib "yt==4.4.*"
+        matplotlib "yt==4.4.*" atheris
     venv .venv311 3.11 "${BUILD_TOOLS[@]}" "bpy==4.5.*" "openimageio>=3"
 }
 
@@ -104,6 +106,78 @@ ctest_debug() {
     ctest --test-dir build/ctest --output-on-failure -j 2
 }
 
+pybind11_dir() { .venv/bin/python -c 'import pybind11; print(pybind11.get_cmake_dir())'; }
+
+# AddressSanitizer + UndefinedBehaviorSanitizer (-O1, DCHECKs on): the C++ tests, then
+# the core Python tests (not the Blender ones) on the sanitized _core. Python itself is
+# not instrumented, so libasan is preloaded and leak checking is off for it.
+asan() {
+    cmake_tests asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" \
+        -DAMRSTITCH_SANITIZE="address;undefined" -DPython_EXECUTABLE="$ROOT/.venv/bin/python" \
+        -Dpybind11_DIR="$(pybind11_dir)"
+    ctest --test-dir build/asan --output-on-failure -j 2
+    local pkg=build/asan/python
+    rm -rf "$pkg" && mkdir -p "$pkg"
+    cp -r native/python/amrstitch "$pkg"/ && rm -f "$pkg"/amrstitch/_core*.so
+    cp build/asan/_core*.so "$pkg"/amrstitch/
+    local tests rc=0 log=$ROOT/build/asan/report
+    tests=$(grep -L 'blender_harness\|import bpy' tests/test_*.py)
+    rm -f "$log".*
+    (
+        # libstdc++ too: ASan wraps __cxa_throw and must find it when it starts.
+        LD_PRELOAD="$(gcc -print-file-name=libasan.so) $(gcc -print-file-name=libstdc++.so)"
+        # Reports go to files: pytest's capture would swallow them when ASan aborts.
+        export LD_PRELOAD ASAN_OPTIONS=detect_leaks=0:log_path=$log \
+            UBSAN_OPTIONS=print_stacktrace=1:log_path=$log PYTHONPATH="$pkg"
+        .venv/bin/python -c "import amrstitch._core as c; assert '$pkg/' in c.__file__, c.__file__"
+        # shellcheck disable=SC2086  # one word per test file
+        .venv/bin/python -m pytest -q -p no:cacheprovider $tests
+    ) || rc=$?
+    if compgen -G "$log.*" >/dev/null; then
+        cat "$log".* >&2
+        echo "error: AddressSanitizer/UBSan reports above (build/asan/report.*)" >&2
+        rc=1
+    fi
+    return $rc
+}
+
+# ThreadSanitizer: the C++ tests, among them a 4-thread render equal to a 1-thread one,
+# a cancel from another thread and concurrent first use of the mesh (test_threads.cpp).
+tsan() {
+    cmake_tests tsan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" \
+        -DAMRSTITCH_SANITIZE=thread -DAMRSTITCH_MODULE=OFF
+    TSAN_OPTIONS=halt_on_error=1 ctest --test-dir build/tsan --output-on-failure -j 2
+}
+
+# The readers' fuzz targets (tests/fuzz/README.md), each for a bounded time, on the
+# installed wheel. A finding fails the step and leaves its input in build/fuzz/<target>/.
+fuzz() {
+    local t seconds=${AMRSTITCH_FUZZ_SECONDS:-20}
+    mkdir -p build/fuzz
+    for t in plotfile amrclaw_ascii amrclaw_binary npz; do
+        if ! .venv/bin/python tests/fuzz/run.py "$t" --seconds "$seconds" --work build/fuzz \
+            >"build/fuzz/$t.log" 2>&1; then
+            tail -n 60 "build/fuzz/$t.log" >&2
+            echo "error: fuzz target $t found a bug; its input is in build/fuzz/$t/" >&2
+            return 1
+        fi
+        echo "fuzz $t: $(tr -d ' \n' <"build/fuzz/$t/outcomes.json")" \
+            "$(grep -o 'Done [0-9]* runs in [0-9]* second' "build/fuzz/$t.log")"
+    done
+}
+
+# What `test` runs after pytest, each step in its own process (so set -e holds there),
+# with the seconds it took.
+extra_checks() {
+    local step t0 failed=0
+    for step in sanitize fuzz; do
+        t0=$SECONDS
+        bash "$ROOT/.ci/dev.sh" "$step" || failed=1
+        echo "dev.sh $step: $((SECONDS - t0)) s"
+    done
+    return $failed
+}
+
 case "${1:-}" in
     demo)
         setup; build_wheels; build_extension
@@ -114,13 +188,17 @@ case "${1:-}" in
         set +e
         .venv/bin/python -m pytest tests "${@:2}"
         rc=$?
-        set -e
         [ $rc -eq 5 ] && echo "error: pytest collected no tests" >&2
+        extra_checks || { [ $rc -ne 0 ] || rc=1; }
         exit $rc
         ;;
     build) setup; build_wheels; build_extension ;;
     devbuild) devbuild ;;
     ctest) ctest_debug ;;
+    sanitize) asan; tsan ;;
+    asan) asan ;;
+    tsan) tsan ;;
+    fuzz) fuzz ;;
     lint) lint ;;
-    *) sed -n '2,9p' "$0"; exit 2 ;;
+    *) sed -n '2,11p' "$0"; exit 2 ;;
 esac
