@@ -110,7 +110,11 @@ pybind11_dir() { .venv/bin/python -c 'import pybind11; print(pybind11.get_cmake_
 
 # AddressSanitizer + UndefinedBehaviorSanitizer (-O1, DCHECKs on): the C++ tests, then
 # the core Python tests (not the Blender ones) on the sanitized _core. Python itself is
-# not instrumented, so libasan is preloaded and leak checking is off for it.
+# not instrumented, so libasan is preloaded and leak checking is off for it. ASan makes
+# them ~4.5x slower; to keep CI short, the line-continuity test (half of their time,
+# Mesh.sample in loops) runs on two of its seven layouts here.
+ASAN_DESELECT="not (test_no_jump_along_lines_through_level_boundaries and \
+(deep or mixed_2_4 or lshape_r3 or lshape_r4 or touching))"
 asan() {
     cmake_tests asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" \
         -DAMRSTITCH_SANITIZE="address;undefined" -DPython_EXECUTABLE="$ROOT/.venv/bin/python" \
@@ -131,7 +135,7 @@ asan() {
             UBSAN_OPTIONS=print_stacktrace=1:log_path=$log PYTHONPATH="$pkg"
         .venv/bin/python -c "import amrstitch._core as c; assert '$pkg/' in c.__file__, c.__file__"
         # shellcheck disable=SC2086  # one word per test file
-        .venv/bin/python -m pytest -q -p no:cacheprovider $tests
+        .venv/bin/python -m pytest -q -p no:cacheprovider $tests -k "$ASAN_DESELECT"
     ) || rc=$?
     if compgen -G "$log.*" >/dev/null; then
         cat "$log".* >&2

@@ -65,7 +65,7 @@ def main() -> None:
             finding = known(target.name, e)
             if finding is None:
                 raise
-            outcome = f"known {finding.reproducer}"
+            outcome = f"known:{finding.reproducer}"
         counts[outcome] += 1
         if time.monotonic() - last[0] > 1.0:
             outcomes.write_text(json.dumps(dict(counts), indent=1, sort_keys=True))
