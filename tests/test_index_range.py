@@ -191,3 +191,24 @@ def test_deep_zoom_30_levels_ratio_2():
     # The middle of the finest box lies in its regular cells: the value is its level's.
     c = (h.boxes(30)[0, 0] + 2) * h.dx(30)[0]
     assert mesh.sample(np.array([c]))[0] == 30.0
+
+
+def test_boxes_far_apart_in_every_axis():
+    # The level index bins the bounding box of a level's boxes; 2^50 cells between two
+    # boxes along each axis made its bin count overflow int64.
+    out = run_isolated(
+        """
+        import numpy as np, amrstitch
+        far = 2**50
+        boxes = [(0, (0, 0, 0), (3, 3, 3), np.ones((4, 4, 4))),
+                 (0, (far, far, far), (far + 3, far + 3, far + 3), np.full((4, 4, 4), 2.0))]
+        h = amrstitch.Hierarchy.from_arrays((0, 0, 0), 1.0, [], boxes, source="apart.npz")
+        print("boxes", h.num_boxes(0), h.data(0, 1)[0, 0, 0])
+        try:
+            amrstitch.Mesh(h)
+        except amrstitch.HierarchyError as e:
+            print(e)
+        """
+    )
+    assert "boxes 2 2.0" in out
+    assert "apart.npz: level 0: its boxes span" in out

@@ -20,12 +20,13 @@ LevelIndex::LevelIndex(const std::vector<IndexBox>& boxes) : boxes_(boxes) {
     // Bins about the size of a typical box, but never more than ~8 bins per box.
     int64_t size = std::max<int64_t>(1, static_cast<int64_t>(mean_extent));
     for (;;) {
-        int64_t total = 1;
+        // In double: boxes far apart (extents up to 2^53) make the product overflow int64.
+        double total = 1;
         for (int a = 0; a < 3; ++a) {
             bins_[a] = (bounds_.extent(a) + size - 1) / size;
-            total *= bins_[a];
+            total *= static_cast<double>(bins_[a]);
         }
-        if (total <= static_cast<int64_t>(8 * boxes_.size() + 64)) break;
+        if (total <= static_cast<double>(8 * boxes_.size() + 64)) break;
         size *= 2;
     }
     bin_size_ = {size, size, size};
