@@ -4,6 +4,7 @@ indices the core cannot handle exactly (near 2^63, or whose finest-lattice coord
 passes 2^52) give a HierarchyError naming the file, level and box. Cases that used to
 crash run in a subprocess, so a regression fails the test instead of killing pytest."""
 
+import os
 import subprocess
 import sys
 import textwrap
@@ -17,9 +18,12 @@ from amrstitch import Hierarchy, HierarchyError
 
 
 def run_isolated(code, timeout=120):
-    """Run code in a fresh interpreter; return its stdout (fails on a crash)."""
+    """Run code in a fresh interpreter, with this folder importable; return its stdout
+    (a crash fails the test instead of killing pytest)."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    code = f"import sys\nsys.path.insert(0, {here!r})\n" + textwrap.dedent(code)
     proc = subprocess.run(
-        [sys.executable, "-c", textwrap.dedent(code)],
+        [sys.executable, "-c", code],
         capture_output=True,
         text=True,
         timeout=timeout,
@@ -59,30 +63,46 @@ def image(h):
     [(2**31 - 4, 0, 0), (2**31, 2**31, 2**31), (-(2**31) - 3, 5, 2**33), (2**40, -(2**40), 7)],
 )
 def test_indices_at_and_beyond_2_31_render_like_index_0(offset):
-    # Level-1 indices reach 2 * offset: beyond 2^31 and 2^32. The world geometry is the
-    # same as at offset 0, so the image must be the same (camera precision at world
-    # coordinates ~1e12 is far below 1e-3 of a cell here).
-    base = image(two_level_at((0, 0, 0)))
-    assert base.stats["unchained_pixels"] == 0
-    far = image(two_level_at(offset))
-    assert far.stats["unchained_pixels"] == 0
-    assert np.abs(far.image - base.image).max() < 1e-6
-    assert base.image[..., 3].max() > 0.1
+    # Level-1 indices reach 2 * offset: beyond 2^31 and 2^32 (these read out of bounds in
+    # Mesh::corners_from). The world geometry is the same as at offset 0, and the frame
+    # is relative to the domain's corner, so the image must be the same.
+    out = run_isolated(
+        f"""
+        import numpy as np
+        from test_index_range import image, two_level_at
+        base = image(two_level_at((0, 0, 0)))
+        far = image(two_level_at({offset!r}))
+        print("unchained", base.stats["unchained_pixels"], far.stats["unchained_pixels"])
+        print("alpha", float(base.image[..., 3].max()))
+        print("diff", float(np.abs(far.image - base.image).max()))
+        """
+    )
+    assert "unchained 0 0" in out
+    assert float(out.split("alpha")[1].split()[0]) > 0.1
+    assert float(out.split("diff")[1].split()[0]) < 1e-6
 
 
 def test_sample_and_explicit_cells_beyond_2_31():
-    h0, h = two_level_at((0, 0, 0)), two_level_at((2**33, 3, 2**31 + 1))
-    m0, m = amrstitch.Mesh(h0), amrstitch.Mesh(h)
-    pts = np.random.default_rng(0).uniform(0.6, 7.4, (500, 3))
-    # World points map to the same lattice positions in both: same values.
-    np.testing.assert_allclose(m.sample(pts), m0.sample(pts), rtol=0, atol=1e-12)
-    _, info0 = m0._explicit_cell_arrays()
-    _, info = m._explicit_cell_arrays()
-    shift = np.array([2**33, 3, 2**31 + 1])
-    lev = info[:, 0]
-    np.testing.assert_array_equal(
-        info[:, 4:] - np.where(lev[:, None] == 1, 2 * shift, shift), info0[:, 4:]
+    out = run_isolated(
+        """
+        import numpy as np
+        import amrstitch
+        from test_index_range import two_level_at
+        shift = np.array([2**33, 3, 2**31 + 1])
+        m0 = amrstitch.Mesh(two_level_at((0, 0, 0)))
+        m = amrstitch.Mesh(two_level_at(tuple(int(v) for v in shift)))
+        pts = np.random.default_rng(0).uniform(0.6, 7.4, (500, 3))
+        # World points map to the same lattice positions in both: same values.
+        print("sample", float(np.abs(m.sample(pts) - m0.sample(pts)).max()))
+        _, info0 = m0._explicit_cell_arrays()
+        _, info = m._explicit_cell_arrays()
+        lev = info[:, 0]
+        cubes = info[:, 4:] - np.where(lev[:, None] == 1, 2 * shift, shift)
+        print("cubes", bool(np.array_equal(cubes, info0[:, 4:])))
+        """
     )
+    assert float(out.split("sample")[1].split()[0]) <= 1e-12
+    assert "cubes True" in out
 
 
 def test_level_spanning_2_31_cells_is_a_clear_error():
@@ -172,25 +192,29 @@ def test_ratios_multiplying_beyond_2_52_are_refused():
 def test_deep_zoom_30_levels_ratio_2():
     # 31 levels at ratio 2, each a 4^3 box nested in the middle of the one below: the
     # finest indices pass 2^32 (the finest lattice is 2^33 cells wide).
-    boxes, lo = [], np.full(3, 4, np.int64)
-    for lev in range(31):
-        if lev:
-            lo = 2 * lo + 2  # coarse cells lo+1..lo+2 of the box below, refined
-        boxes.append(
-            (
-                lev,
-                tuple(int(v) for v in lo),
-                tuple(int(v) for v in lo + 3),
-                np.full((4, 4, 4), float(lev)),
-            )
-        )
-    h = Hierarchy.from_arrays((0, 0, 0), 1.0, [2] * 30, boxes, domain=((0, 0, 0), (7, 7, 7)))
-    assert h.boxes(30)[0, 0, 0] > 2**32
-    mesh = amrstitch.Mesh(h)
-    assert mesh.jacobian_range()[0] > 0
-    # The middle of the finest box lies in its regular cells: the value is its level's.
-    c = (h.boxes(30)[0, 0] + 2) * h.dx(30)[0]
-    assert mesh.sample(np.array([c]))[0] == 30.0
+    out = run_isolated(
+        """
+        import numpy as np
+        import amrstitch
+        boxes, lo = [], np.full(3, 4, np.int64)
+        for lev in range(31):
+            if lev:
+                lo = 2 * lo + 2  # coarse cells lo+1..lo+2 of the box below, refined
+            boxes.append((lev, tuple(int(v) for v in lo), tuple(int(v) for v in lo + 3),
+                          np.full((4, 4, 4), float(lev))))
+        h = amrstitch.Hierarchy.from_arrays((0, 0, 0), 1.0, [2] * 30, boxes,
+                                            domain=((0, 0, 0), (7, 7, 7)))
+        print("lo", int(h.boxes(30)[0, 0, 0]))
+        mesh = amrstitch.Mesh(h)
+        print("jacobian", mesh.jacobian_range()[0])
+        # The middle of the finest box lies in its regular cells: the value is its level's.
+        c = (h.boxes(30)[0, 0] + 2) * h.dx(30)[0]
+        print("value", mesh.sample(np.array([c]))[0])
+        """
+    )
+    assert int(out.split("lo")[1].split()[0]) > 2**32
+    assert float(out.split("jacobian")[1].split()[0]) > 0
+    assert "value 30.0" in out
 
 
 def test_boxes_far_apart_in_every_axis():
