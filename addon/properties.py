@@ -11,6 +11,9 @@ from bpy.props import (
     StringProperty,
 )
 
+from . import look
+from .path_props import BLEND_RELATIVE
+
 # No `from __future__ import annotations` here: bpy reads property annotations live.
 
 # Facts about the imported file live as plain custom properties on the collection, so
@@ -53,7 +56,43 @@ class AMRLevelSettings(bpy.types.PropertyGroup):
         default=True,
         update=_show_boxes_update,
     )
-    collection: PointerProperty(type=bpy.types.Collection, name="Collection")
+    collection: PointerProperty(
+        type=bpy.types.Collection,
+        name="Collection",
+        description="The collection holding this level's grid boxes",
+    )
+
+
+def _field_update(self: "AMRDatasetSettings", _context: bpy.types.Context) -> None:
+    # A new field gets the range and scale of its own data (on the next render).
+    self.range_auto = self.scale_auto = True
+    self.field_auto = False
+
+
+def _range_update(self: "AMRDatasetSettings", _context: bpy.types.Context) -> None:
+    self.range_auto = False  # an explicit range is kept until the field changes
+
+
+def _scale_update(self: "AMRDatasetSettings", _context: bpy.types.Context) -> None:
+    self.scale_auto = False
+
+
+def _number_text(name: str) -> tuple:
+    """get/set of a text view of a float property: 7 significant digits, any exponent
+    (Blender's float fields show at most 6 decimals, which turns 1e-24 into 0)."""
+
+    def get(self: bpy.types.PropertyGroup) -> str:
+        return f"{getattr(self, name):.7g}"
+
+    def set_(self: bpy.types.PropertyGroup, text: str) -> None:
+        try:
+            value = float(text.replace(",", "."))
+        except ValueError:
+            return  # not a number: keep the value
+        if value == value and abs(value) != float("inf"):
+            setattr(self, name, value)
+
+    return get, set_
 
 
 def _field_search(
@@ -66,11 +105,44 @@ def _field_search(
 class AMRDatasetSettings(bpy.types.PropertyGroup):
     """Render settings of one imported dataset, stored on its collection."""
 
-    is_dataset: BoolProperty(default=False, options={"HIDDEN"})
+    is_dataset: BoolProperty(
+        name="Is Dataset",
+        description="This collection is an imported AMR dataset",
+        default=False,
+        options={"HIDDEN"},
+    )
     field: StringProperty(
         name="Field",
-        description="Field to render (the file's fields; another one reloads the data)",
+        description="Field to render (the file's fields; another one reloads the data "
+        "and resets the value range and scale to the new field's defaults)",
         search=_field_search,
+        update=_field_update,
+    )
+    # Defaults still to be taken from the data (amrstitch.defaults) on the next render.
+    field_auto: BoolProperty(
+        name="Automatic Field",
+        description="The field was chosen from the data and is checked on the first render",
+        default=False,
+        options={"HIDDEN"},
+    )
+    range_auto: BoolProperty(
+        name="Automatic Range",
+        description="The value range is taken from the data on the next render",
+        default=False,
+        options={"HIDDEN"},
+    )
+    scale_auto: BoolProperty(
+        name="Automatic Scale",
+        description="Linear or log scale is chosen from the data on the next render",
+        default=False,
+        options={"HIDDEN"},
+    )
+    domain_size: FloatProperty(
+        name="Domain Size",
+        description="Mean chord of the domain (4 V / S) in data units: the length density "
+        "refers to",
+        default=0.0,
+        options={"HIDDEN"},
     )
     max_level: IntProperty(
         name="Max Level",
@@ -78,19 +150,45 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
         default=-1,
         min=-1,
     )
-    value_min: FloatProperty(name="Min", description="Value mapped to the ramp's left end")
-    value_max: FloatProperty(
-        name="Max", description="Value mapped to the ramp's right end", default=1.0
+    value_min: FloatProperty(
+        name="Min", description="Value mapped to the ramp's left end", update=_range_update
     )
-    data_min: FloatProperty(options={"HIDDEN"})
-    data_max: FloatProperty(options={"HIDDEN"}, default=1.0)
+    value_max: FloatProperty(
+        name="Max",
+        description="Value mapped to the ramp's right end",
+        default=1.0,
+        update=_range_update,
+    )
+    value_min_text: StringProperty(
+        name="Min",
+        description="Value mapped to the ramp's left end (any exponent, e.g. 1.5e-24)",
+        get=_number_text("value_min")[0],
+        set=_number_text("value_min")[1],
+        options={"SKIP_SAVE"},
+    )
+    value_max_text: StringProperty(
+        name="Max",
+        description="Value mapped to the ramp's right end (any exponent, e.g. 3e+24)",
+        get=_number_text("value_max")[0],
+        set=_number_text("value_max")[1],
+        options={"SKIP_SAVE"},
+    )
+    data_min: FloatProperty(
+        name="Data Min", description="Smallest value of the field", options={"HIDDEN"}
+    )
+    data_max: FloatProperty(
+        name="Data Max", description="Largest value of the field", options={"HIDDEN"}, default=1.0
+    )
     value_scale: EnumProperty(
         name="Scale",
+        description="How values map onto the ramp (default: log when the field is positive "
+        "over more than three decades)",
         items=(
             ("LINEAR", "Linear", "Map values linearly onto the ramp"),
             ("LOG", "Log", "Map log10 of values onto the ramp (values must be positive)"),
         ),
         default="LINEAR",
+        update=_scale_update,
     )
     ramp: PointerProperty(
         type=bpy.types.Texture,
@@ -99,12 +197,20 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
     )
     density: FloatProperty(
         name="Density",
-        description="Extinction per world unit where the ramp's alpha is 1",
+        description="Optical depth across the domain's longest side where the ramp's alpha "
+        "is 1 (relative to the domain, so any data size looks alike)",
         default=1.0,
         min=0.0,
         soft_max=100.0,
     )
-    levels: CollectionProperty(type=AMRLevelSettings)
+    levels: CollectionProperty(
+        type=AMRLevelSettings, name="Levels", description="Per-level settings, coarsest first"
+    )
+    look: PointerProperty(
+        type=look.AMRLookSettings,
+        name="Look",
+        description="Colour map, style, background, legend and box overlay",
+    )
     samples_per_cell: IntProperty(
         name="Samples per Cell",
         # 4 with the exact mapping: the knee of the measured trade (bench/TRADEOFF.md).
@@ -161,6 +267,7 @@ class AMRSceneSettings(bpy.types.PropertyGroup):
         description="Folder for the passes written by background renders",
         default="//amr_render",
         subtype="DIR_PATH",
+        options=BLEND_RELATIVE,
     )
 
 
