@@ -465,6 +465,10 @@ ISSUE12_PLOTFILE = {
         lambda p: edit(p / L1, "((4,4,4) (7,11,11)", "((4,4,4) (99999999999999999999999,11,11)"),
         [r"Level_1/Cell_H: line 6: box 0 has indices beyond 2\^60"],
     ),
+    "cell_h box index 2^61 (within int64)": (
+        lambda p: edit(p / L1, "((4,4,4) (7,11,11)", "((4,4,4) (2305843009213693952,11,11)"),
+        [r"Level_1/Cell_H: line 6: box 0 has indices beyond 2\^60"],
+    ),
     "header domain beyond 2^60": (
         lambda p: edit(
             p / H, "((0,0,0) (7,7,7) (0,0,0))", "((0,0,0) (7,7,9223372036854775808) (0,0,0))"

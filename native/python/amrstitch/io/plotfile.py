@@ -123,7 +123,7 @@ def _parse_boxes_fast(lines: Lines, n: int) -> np.ndarray | None:
     if vals.size != 9 * n:
         return None
     vals = vals.reshape(n, 9)
-    if np.any(vals[:, 6:9]):
+    if np.any(vals[:, 6:9]) or np.any(np.abs(vals) > MAX_INDEX):
         return None
     lines.pos += n
     return vals[:, :6].reshape(n, 2, 3)
