@@ -137,12 +137,17 @@ class Mapping(Enum):
     LINEAR = 0
     EXACT = 1
 
+class Faces(Enum):
+    TRIANGLES = 0
+    EXACT = 1
+
 class RenderSettings:
     level_opacity: list[float]
     level_saturation: list[float]
     order: PassOrder
     samples_per_cell: int
     mapping: Mapping
+    faces: Faces
     threads: int
     tile_size: int
     background: Sequence[float]

@@ -37,6 +37,7 @@ import numpy as np
 
 from ._core import (
     Camera,
+    Faces,
     Mapping,
     Mesh,
     PassOrder,
@@ -54,10 +55,12 @@ REFERENCE_SAMPLES = 64
 
 OrderName = Literal["top-down", "bottom-up"]
 MappingName = Literal["linear", "exact"]
+FacesName = Literal["exact", "triangles"]
 ClipBox = tuple[Sequence[float], Sequence[float]]
 
 _ORDERS = {"top-down": PassOrder.TOP_DOWN, "bottom-up": PassOrder.BOTTOM_UP}
 _MAPPINGS = {"linear": Mapping.LINEAR, "exact": Mapping.EXACT}
+_FACES = {"exact": Faces.EXACT, "triangles": Faces.TRIANGLES}
 
 
 @dataclass(frozen=True)
@@ -130,6 +133,7 @@ def render_settings(
     order: OrderName = "top-down",
     samples_per_cell: int = 2,
     mapping: MappingName = "linear",
+    faces: FacesName = "triangles",
     quality: Literal["reference"] | None = None,
     threads: int = 0,
     background: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
@@ -145,11 +149,13 @@ def render_settings(
             raise ValueError("quality must be None or 'reference'")
         samples_per_cell = REFERENCE_SAMPLES
         mapping = "exact"
+        faces = "exact"
     s = RenderSettings()
     s.level_opacity = _weights(level_opacity, "level_opacity")
     s.level_saturation = _weights(level_saturation, "level_saturation")
     s.order = _choice(_ORDERS, order, "order")
     s.mapping = _choice(_MAPPINGS, mapping, "mapping")
+    s.faces = _choice(_FACES, faces, "faces")
     s.samples_per_cell = int(samples_per_cell)
     s.threads = int(threads)
     s.tile_size = int(tile_size)
@@ -172,6 +178,7 @@ def render(
     order: OrderName = "top-down",
     samples_per_cell: int = 2,
     mapping: MappingName = "linear",
+    faces: FacesName = "triangles",
     quality: Literal["reference"] | None = None,
     threads: int = 0,
     control: RenderControl | None = None,
@@ -190,7 +197,12 @@ def render(
     the finest j+1 levels. The last pass of both orders is the complete image.
     level_opacity / level_saturation: per-level weights on the base transfer function
     (missing levels: 1). mapping: "linear" (paper) or "exact" (inverse trilinear map).
-    quality="reference" means samples_per_cell=REFERENCE_SAMPLES and mapping="exact".
+    faces: "triangles" (default) splits each face of a stitch or border cell into two
+    triangles (the paper's approximation); "exact" meets those cells at the bilinear
+    patches the interpolant has, so the image is the interpolant's (bench/TRADEOFF.md
+    has the cost and the error of both).
+    quality="reference" means samples_per_cell=REFERENCE_SAMPLES, mapping="exact" and
+    faces="exact".
     threads=0 uses every core. background: premultiplied RGBA behind the volume.
     progressive=False computes only the last (complete) pass.
     check_watertight=True also projects the cells that are transparent under ``tf`` and
@@ -211,6 +223,7 @@ def render(
         order=order,
         samples_per_cell=samples_per_cell,
         mapping=mapping,
+        faces=faces,
         quality=quality,
         threads=threads,
         background=background,

@@ -65,6 +65,9 @@ void bind_render(py::module_& m) {
     py::enum_<Mapping>(m, "Mapping", "How cube parameters along a ray are found in a cell.")
         .value("LINEAR", Mapping::Linear)
         .value("EXACT", Mapping::Exact);
+    py::enum_<Faces>(m, "Faces", "How rays meet the faces of stitch and border cells.")
+        .value("TRIANGLES", Faces::Triangles)
+        .value("EXACT", Faces::Exact);
 
     py::class_<RenderSettings>(m, "RenderSettings",
                                "Everything a render is configured with; see amrstitch.render().")
@@ -94,6 +97,7 @@ void bind_render(py::module_& m) {
         .def_readwrite("order", &RenderSettings::order)
         .def_readwrite("samples_per_cell", &RenderSettings::samples_per_cell)
         .def_readwrite("mapping", &RenderSettings::mapping)
+        .def_readwrite("faces", &RenderSettings::faces)
         .def_readwrite("threads", &RenderSettings::threads)
         .def_readwrite("tile_size", &RenderSettings::tile_size)
         .def_readwrite("background", &RenderSettings::background)
@@ -180,9 +184,11 @@ and `cancelled` is True.
                 py::dict stats = stats_dict(res.stats);
                 if (!res.debug_segments.empty()) {
                     py::list segs;
-                    for (const Segment& sg : res.debug_segments) {
-                        segs.append(
-                            py::make_tuple(sg.t0, sg.t1, sg.T, sg.E[0], sg.flags, sg.source));
+                    for (size_t k = 0; k < res.debug_segments.size(); ++k) {
+                        const Segment& sg = res.debug_segments[k];
+                        const auto& item = res.debug_items[k];
+                        segs.append(py::make_tuple(sg.t0, sg.t1, sg.T, sg.E[0], sg.flags, sg.source,
+                                                   item.first, item.second));
                     }
                     stats["debug_segments"] = segs;
                 }

@@ -74,7 +74,7 @@ inline void triangle(const Ray& ray, const CellGeometry& cell, const Sheared* v,
     for (int k = 0; k < 3; ++k) h.s[k] = ba * pa[k] + bb * pb[k] + bc * pc[k];
 }
 
-void add_triangle(const CellGeometry& cell, int p, int q, int r, CellTriangles& out) {
+void add_triangle(const CellGeometry& cell, int p, int q, int r, int quad, CellTriangles& out) {
     const uint32_t* id = cell.vertex;
     if (id[p] == id[q] || id[q] == id[r] || id[p] == id[r]) return;  // degenerate
     // Sort by vertex id; track the permutation's parity.
@@ -88,8 +88,143 @@ void add_triangle(const CellGeometry& cell, int p, int q, int r, CellTriangles& 
     for (int k = 0; k < 3 && plane < 0; ++k) {
         if (A[k] == B[k] && A[k] == C[k]) plane = static_cast<int8_t>(k);
     }
-    out.tri[out.count++] = {static_cast<uint8_t>(a), static_cast<uint8_t>(b),
-                            static_cast<uint8_t>(c), odd, plane};
+    out.tri[out.count++] = {
+        static_cast<uint8_t>(a),  static_cast<uint8_t>(b), static_cast<uint8_t>(c), odd, plane,
+        static_cast<int8_t>(quad)};
+}
+
+// Does face f (outward corner cycle) need the bilinear patch: 4 distinct corners, not
+// all on one axis-aligned plane (those are flat, and rule 1 gives their t)?
+bool curved_face(const CellGeometry& cell, const int* f) {
+    const uint32_t* id = cell.vertex;
+    for (int i = 0; i < 4; ++i) {
+        for (int j = i + 1; j < 4; ++j) {
+            if (id[f[i]] == id[f[j]]) return false;
+        }
+    }
+    for (int k = 0; k < 3; ++k) {
+        const double x = cell.position[f[0]][k];
+        if (cell.position[f[1]][k] == x && cell.position[f[2]][k] == x &&
+            cell.position[f[3]][k] == x) {
+            return false;
+        }
+    }
+    return true;
+}
+
+// One root u of the patch's quadratic: where on the patch, how far inside.
+struct PatchRoot {
+    double u, v, t, margin;  // margin: min(u, 1 - u, v, 1 - v), < 0 outside
+    double jac;              // projected Jacobian d/du x d/dv (canonical orientation)
+    bool ok;
+};
+
+// The patch point whose projection is the ray (the origin of the shear frame) on the
+// patch line at parameter u (from q0 q1 to q3 q2).
+PatchRoot patch_point(const Sheared* p, double u, double scale) {
+    PatchRoot r{u, 0, 0, -INFINITY, 0, false};
+    if (!std::isfinite(u)) return r;
+    const double e0x = p[0].x + u * (p[1].x - p[0].x), e0y = p[0].y + u * (p[1].y - p[0].y);
+    const double e1x = p[3].x + u * (p[2].x - p[3].x), e1y = p[3].y + u * (p[2].y - p[3].y);
+    const double bx = e1x - e0x, by = e1y - e0y;
+    const double bb = bx * bx + by * by;
+    // A patch line that projects to (nearly) a point: the ray runs along the patch.
+    if (!(bb > 1e-24 * scale * scale)) return r;
+    const double v = -(e0x * bx + e0y * by) / bb;
+    r.v = v;
+    const double iu = 1 - u, iv = 1 - v;
+    r.t = iu * iv * p[0].z + u * iv * p[1].z + u * v * p[2].z + iu * v * p[3].z;
+    r.margin = std::min(std::min(u, 1 - u), std::min(v, 1 - v));
+    const double dux = iv * (p[1].x - p[0].x) + v * (p[2].x - p[3].x);
+    const double duy = iv * (p[1].y - p[0].y) + v * (p[2].y - p[3].y);
+    r.jac = dux * by - duy * bx;
+    r.ok = std::isfinite(r.t);
+    return r;
+}
+
+// The hits of the ray with one bilinear face. `winding` is the exact winding number of
+// the face's projected boundary around the ray, +1 when it faces the ray (entry).
+void bilinear_face(const Sheared* v, const CellTriangles::Quad& q, const Hit* tri_hits,
+                   int tri_count, Hit* hits, int& n) {
+    int winding = 0;
+    for (int i = 0; i < tri_count; ++i) winding += tri_hits[i].front ? 1 : -1;
+    // Where the ray passes within rounding of the patch's boundary (its straight edges,
+    // shared with the neighbour faces and with the face's two triangles), or runs along
+    // the patch (in one of its ruled lines, or edge-on), the quadratic is ill-posed:
+    // the triangles that the exact predicates chose give the hits there, on the edge,
+    // with rule 1's plane t where the edge lies in a lattice plane.
+    auto use_triangles = [&]() {
+        for (int i = 0; i < tri_count; ++i) hits[n++] = tri_hits[i];
+    };
+    constexpr double kEdge = 1e-9;
+    const Sheared p[4] = {v[q.q[0]], v[q.q[1]], v[q.q[2]], v[q.q[3]]};
+    double scale = 0;
+    for (const Sheared& c : p) scale = std::max(scale, std::max(std::fabs(c.x), std::fabs(c.y)));
+    // f(u) = cross(e0(u), e1(u) - e0(u)): its values at u = 0 and 1 are the edge
+    // functions of the edges q0 q3 and q1 q2, so compute those directly.
+    const double f0 = cross2(p[0], p[3]), f1 = cross2(p[1], p[2]);
+    const double a1x = p[1].x - p[0].x, a1y = p[1].y - p[0].y;
+    const double b1x = (p[2].x - p[1].x) - (p[3].x - p[0].x);
+    const double b1y = (p[2].y - p[1].y) - (p[3].y - p[0].y);
+    const double c2 = a1x * b1y - a1y * b1x;
+    const double c0 = f0, c1 = f1 - f0 - c2;
+    PatchRoot r[2];
+    int nr = 0;
+    if (std::fabs(c2) <= 1e-12 * (std::fabs(c1) + std::fabs(c0))) {
+        if (c1 != 0) r[nr++] = patch_point(p, -c0 / c1, scale);
+    } else {
+        double disc = c1 * c1 - 4 * c2 * c0;
+        // No real root: the ray misses the patch, unless the exact winding says it
+        // crosses (then the discriminant is 0 up to rounding).
+        if (disc < 0 && winding == 0) return;
+        disc = std::max(0.0, disc);
+        const double h = -0.5 * (c1 + std::copysign(std::sqrt(disc), c1));
+        r[nr++] = patch_point(p, h / c2, scale);
+        if (h != 0) r[nr++] = patch_point(p, c0 / h, scale);
+    }
+    auto add = [&](const PatchRoot& root, bool front) {
+        const double u = std::min(1.0, std::max(0.0, root.u));
+        const double w = std::min(1.0, std::max(0.0, root.v));
+        const double wt[4] = {(1 - u) * (1 - w), u * (1 - w), u * w, (1 - u) * w};
+        Hit& h = hits[n++];
+        h.t = root.t;
+        h.front = front;
+        h.s = {0, 0, 0};
+        for (int i = 0; i < 4; ++i) {
+            const Vec3 c = corner_param(q.q[i]);
+            for (int k = 0; k < 3; ++k) h.s[k] += wt[i] * c[k];
+        }
+    };
+    if (winding != 0) {
+        // Exactly one hit; the root that lies inside (rounding may put it just outside).
+        int best = -1;
+        for (int i = 0; i < nr; ++i) {
+            if (r[i].ok && (best < 0 || r[i].margin > r[best].margin)) best = i;
+        }
+        if (best >= 0 && r[best].margin > kEdge) {
+            add(r[best], winding > 0);
+        } else {
+            use_triangles();
+        }
+        return;
+    }
+    // None or two: both roots inside, or neither; a root near the boundary goes with the
+    // decision of the other, clearer one.
+    for (int i = 0; i < nr; ++i) {
+        if (!r[i].ok || std::fabs(r[i].margin) <= kEdge) return use_triangles();
+    }
+    if (nr < 2 || !r[0].ok || !r[1].ok) return;
+    const bool in0 = r[0].margin > 0, in1 = r[1].margin > 0;
+    bool two = in0 && in1;
+    if (in0 != in1)
+        two =
+            std::fabs(in0 ? r[0].margin : r[1].margin) > std::fabs(in0 ? r[1].margin : r[0].margin);
+    if (!two) return;
+    // Opposite orientations; the clearer Jacobian decides which one faces the ray.
+    const int k = std::fabs(r[0].jac) >= std::fabs(r[1].jac) ? 0 : 1;
+    const double jac_out = q.reversed ? -r[k].jac : r[k].jac;
+    add(r[k], jac_out < 0);
+    add(r[1 - k], !(jac_out < 0));
 }
 
 }  // namespace
@@ -113,7 +248,7 @@ void finish_ray(Ray& r) {
     r.sz = 1.0 / r.d[kz];
 }
 
-CellTriangles triangulate_cell(const CellGeometry& cell) {
+CellTriangles triangulate_cell(const CellGeometry& cell, bool exact_faces) {
     CellTriangles out;
     for (const auto& f : kFace) {
         // Diagonal through the corner with the smallest vertex id: a choice both cells
@@ -123,8 +258,17 @@ CellTriangles triangulate_cell(const CellGeometry& cell) {
             if (cell.vertex[f[i]] < cell.vertex[f[m]]) m = i;
         }
         const int q0 = f[m], q1 = f[(m + 1) & 3], q2 = f[(m + 2) & 3], q3 = f[(m + 3) & 3];
-        add_triangle(cell, q0, q1, q2, out);
-        add_triangle(cell, q0, q2, q3, out);
+        int quad = -1;
+        if (exact_faces && curved_face(cell, f)) {
+            // Canonical order (rule 3): from the smallest id towards its smaller neighbour.
+            CellTriangles::Quad& qd = out.quad[out.quads];
+            qd.reversed = cell.vertex[q3] < cell.vertex[q1];
+            const int q[4] = {q0, qd.reversed ? q3 : q1, q2, qd.reversed ? q1 : q3};
+            for (int i = 0; i < 4; ++i) qd.q[i] = static_cast<uint8_t>(q[i]);
+            quad = out.quads++;
+        }
+        add_triangle(cell, q0, q1, q2, quad, out);
+        add_triangle(cell, q0, q2, q3, quad, out);
     }
     return out;
 }
@@ -137,7 +281,20 @@ int intersect_cell(const Ray& r, const CellGeometry& cell, const CellTriangles& 
     edges.v = v;
     Hit hits[12];
     int n = 0;
-    for (int i = 0; i < tris.count; ++i) triangle(r, cell, v, tris.tri[i], edges, hits, n);
+    Hit tri_hits[6][2];
+    int tri_count[6] = {0, 0, 0, 0, 0, 0};
+    for (int i = 0; i < tris.count; ++i) {
+        const CellTriangles::Tri& tr = tris.tri[i];
+        if (tr.quad < 0) {
+            triangle(r, cell, v, tr, edges, hits, n);
+            continue;
+        }
+        // A bilinear face's triangles count its crossings (rule 3).
+        triangle(r, cell, v, tr, edges, tri_hits[tr.quad], tri_count[tr.quad]);
+    }
+    for (int q = 0; q < tris.quads; ++q) {
+        bilinear_face(v, tris.quad[q], tri_hits[q], tri_count[q], hits, n);
+    }
     if (n < 2) return 0;
     int fronts = 0;
     for (int i = 0; i < n; ++i) fronts += hits[i].front ? 1 : 0;

@@ -157,16 +157,34 @@ struct CellGeometry {
 
 // The cell's faces split into triangles (rule 2), each with its corners in vertex-id
 // order. It depends on the cell only, so it is built once per cell, not per ray.
+// With exact faces, a face with 4 distinct corners that is not axis-aligned is also kept
+// as a bilinear patch (rule 3 below); its two triangles then only decide, with the exact
+// edge predicates, how often the ray crosses it.
 struct CellTriangles {
     struct Tri {
         uint8_t a, b, c;  // corners sorted by vertex id
         bool odd;         // that sort was an odd permutation of the outward order
         int8_t plane;     // axis the triangle is perpendicular to, or -1
+        int8_t quad;      // the bilinear face it belongs to, or -1
+    };
+    // A bilinear face in canonical order (rule 3): q[0] has the smallest vertex id, q[1]
+    // is its neighbour with the smaller id, q[2] is opposite q[0]; the patch is
+    // (1-u)(1-v) q0 + u (1-v) q1 + u v q2 + (1-u) v q3.
+    struct Quad {
+        uint8_t q[4];
+        bool reversed;  // the canonical cycle runs against the outward order
     };
     Tri tri[12];
+    Quad quad[6];
     int count = 0;
+    int quads = 0;
 };
-CellTriangles triangulate_cell(const CellGeometry& cell);
+// Rule 3 (exact faces): a bilinear face's hits are computed from its four corners in the
+// canonical order only, so two cells sharing it get bit-identical t. The number of hits
+// follows from the winding of the projected boundary around the ray (the exact edge
+// signs of rule 2, so shared edges decide alike): winding +-1 gives one hit, 0 gives
+// none or two (a ray through a bulge); the quadratic of the patch places them.
+CellTriangles triangulate_cell(const CellGeometry& cell, bool exact_faces = false);
 
 // One pass of a ray through a cell: [t0, t1] with cube parameters at both ends. t1 < t0
 // can happen (by rounding) when the ray only grazes the cell at an edge or vertex; such

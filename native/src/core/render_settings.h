@@ -14,6 +14,11 @@ namespace amrstitch {
 
 enum class PassOrder : uint8_t { TopDown = 0, BottomUp = 1 };
 
+// How a ray meets the faces of general (stitch and border) cells: the bilinear patches
+// the trilinear interpolant has (exact), or each face split into two triangles (the
+// approximation of the first renderer; faster, and off by the slivers in between).
+enum class Faces : uint8_t { Triangles = 0, Exact = 1 };
+
 // Limits on each camera ray beyond the camera's own clip planes (depth compositing,
 // bricks). A cell crossing that straddles a limit keeps its samples where the whole
 // crossing puts them; only the slabs are shortened (integrate.h), so complementary
@@ -34,6 +39,7 @@ struct RenderSettings {
     PassOrder order = PassOrder::TopDown;
     int samples_per_cell = 2;
     Mapping mapping = Mapping::Linear;
+    Faces faces = Faces::Triangles;
     int threads = 0;                               // 0: all hardware threads
     int tile_size = 32;                            // pixels per tile side
     std::array<double, 4> background{0, 0, 0, 0};  // premultiplied RGBA behind the volume

@@ -23,8 +23,9 @@ struct Worker {
     SegmentEmitter emitter;
     ChainCheck check;
     PassStats stats;
-    Worker(const Mesh& mesh, const DualBlocks& blocks, const PassPlan& plan, bool keep_empty)
-        : sink(keep_empty), emitter(mesh, blocks, plan), check(mesh.hierarchy()) {}
+    Worker(const Mesh& mesh, const DualBlocks& blocks, const PassPlan& plan, bool keep_empty,
+           bool exact_faces)
+        : sink(keep_empty), emitter(mesh, blocks, plan, exact_faces), check(mesh.hierarchy()) {}
 };
 
 void check_range(const RayRange& r, size_t npix) {
@@ -149,7 +150,8 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     const int nthreads = resolve_threads(settings_.threads);
     std::vector<Worker> workers;
     workers.reserve(static_cast<size_t>(nthreads));
-    for (int w = 0; w < nthreads; ++w) workers.emplace_back(mesh_, blocks_, plan, check);
+    for (int w = 0; w < nthreads; ++w)
+        workers.emplace_back(mesh_, blocks_, plan, check, settings_.faces == Faces::Exact);
     const size_t ntiles = grid.count();
     std::atomic<size_t> done{0};
     if (control) control->progress = 0.0;
@@ -178,6 +180,10 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
                     const Segment *b = wk.sink.begin(p), *e = wk.sink.end(p);
                     if (x == settings_.debug_x && y == settings_.debug_y) {
                         result.debug_segments.assign(b, e);  // only one tile holds this pixel
+                        for (const Segment* q = b; q < e; ++q) {
+                            const PassItem& it = plan.items[q->source];
+                            result.debug_items.emplace_back(it.kind, it.index);
+                        }
                     }
                     if (check && !wk.check.chained(b, e, tile.rays[p], check_level)) {
                         ++wk.stats.unchained_pixels;

@@ -20,6 +20,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "core/camera.h"
@@ -65,6 +66,7 @@ struct PassResult {
     PassStats stats;
     bool complete = true;  // false when cancelled
     std::vector<Segment> debug_segments;
+    std::vector<std::pair<int, uint32_t>> debug_items;  // (kind, index) of each one's item
 };
 
 class Renderer {

@@ -134,7 +134,7 @@ void SegmentEmitter::emit_cell(const PassItem& it, const Shading& sh, const Tile
                                int y0, int x1, int y1, SegmentSink& sink) {
     const CellCorners cc = mesh_.corners(mesh_.explicit_cells()[it.index]);
     const CellGeometry geo{cc.position.data(), cc.vertex.data()};
-    const CellTriangles tris = triangulate_cell(geo);
+    const CellTriangles tris = triangulate_cell(geo, exact_faces_);
     const bool transparent = sh.skip(cc.value.data());
     CellHit hits[6];
     Vec3 blo, bhi;

@@ -27,8 +27,9 @@ struct TileRays {
 
 class SegmentEmitter {
   public:
-    SegmentEmitter(const Mesh& mesh, const DualBlocks& blocks, const PassPlan& plan)
-        : mesh_(mesh), blocks_(blocks), plan_(plan) {}
+    SegmentEmitter(const Mesh& mesh, const DualBlocks& blocks, const PassPlan& plan,
+                   bool exact_faces)
+        : mesh_(mesh), blocks_(blocks), plan_(plan), exact_faces_(exact_faces) {}
 
     // Emits item k of the plan over the pixels of `tile` inside the item's bounds.
     void emit(size_t k, const Shading& sh, const TileRays& tile, SegmentSink& sink);
@@ -44,6 +45,7 @@ class SegmentEmitter {
     const Mesh& mesh_;
     const DualBlocks& blocks_;
     const PassPlan& plan_;
+    bool exact_faces_;
     Crossings crossings_;
     std::vector<std::pair<double, double>> cuts_;
     std::vector<const HoleInfo*> holes_;
