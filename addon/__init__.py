@@ -1,9 +1,48 @@
 """The thin bpy layer of AMR Stitch: each module registers its own classes."""
 
-from . import cli, dataset, ops_import, ops_render, ops_settings, panels, properties
+from . import (
+    cli,
+    dataset,
+    engine,
+    engine_panels,
+    file_handler,
+    handlers,
+    look,
+    ops_import,
+    ops_render,
+    ops_series,
+    ops_settings,
+    ops_view,
+    panels,
+    panels_table,
+    prefs,
+    properties,
+    series_panel,
+    series_steps,
+)
 
-# Registration order: properties first (operators and panels use them), CLI last.
-_MODULES = (properties, dataset, ops_import, ops_settings, ops_render, panels, cli)
+# Registration order: property groups first (look is nested in properties), operators and
+# panels after what they use, handlers once everything they call exists, CLI last.
+_MODULES = (
+    look,
+    properties,
+    series_steps,
+    dataset,
+    prefs,
+    ops_import,
+    ops_settings,
+    ops_view,
+    ops_render,
+    ops_series,
+    engine,
+    panels,
+    panels_table,
+    series_panel,
+    engine_panels,
+    file_handler,
+    handlers,
+    cli,
+)
 
 
 def register() -> None:
