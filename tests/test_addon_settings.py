@@ -40,11 +40,12 @@ RESULT["reloaded"] = {
     "path": coll["amr_path"], "max_level": s.max_level,
     "resolved": bpy.path.abspath(coll["amr_path"]),
 }
-bpy.ops.amr.reset_range()
+bpy.ops.amr.reset_range(mode="MINMAX")
 RESULT["reset"] = [s.value_min, s.value_max]
-s.field = "density"  # another field of the file: the range follows it
-bpy.ops.amr.reset_range()
 import amrstitch
+RESULT["energy_data"] = list(amrstitch.load(ARGS["path"], field="energy", max_level=1).value_range)
+s.field = "density"  # another field of the file: the range follows it
+bpy.ops.amr.reset_range(mode="MINMAX")
 RESULT["density_reset"] = [s.value_min, s.value_max]
 h = amrstitch.load(ARGS["path"], field="density", max_level=1)
 RESULT["density_data"] = list(h.value_range)
@@ -69,6 +70,6 @@ def test_settings_saved_in_blend(tmp_path):
     # Stored relative to the .blend, as Blender stores images; it resolves to the file.
     assert back["path"].startswith("//")
     assert Path(back["resolved"]).resolve() == FRAME3.resolve()
-    assert r["reset"] == imp["data"]
+    assert r["reset"] == pytest.approx(r["energy_data"], rel=1e-6)
     assert r["density_reset"] == pytest.approx(r["density_data"], rel=1e-6)
-    assert r["density_reset"] != pytest.approx(imp["data"], rel=1e-3)
+    assert r["density_reset"] != pytest.approx(r["energy_data"], rel=1e-3)
