@@ -119,12 +119,6 @@ RESULT["still"] = still("still.exr")
 coll.amr.check_watertight = True  # the engine reports the chain check
 still("checked.exr")
 coll.amr.check_watertight = False
-coll.amr.field = "no_such_field"  # fails on the worker thread: an error, no file
-try:
-    RESULT["bad_field"] = still("bad_field.exr")
-except RuntimeError as exc:
-    RESULT["bad_field"] = str(exc)
-coll.amr.field = "density"
 
 # The engine's pass loop, driven as the engine drives it: every pass is shown with its
 # stats for the status line; once test_break is true (Esc) nothing more is shown.
@@ -287,6 +281,16 @@ for f in (1, 2, 3):
     claw[f] = [len(item.collection.objects[0].data.edges) for item in coll.amr.levels]
 RESULT["claw_edges"] = claw
 RESULT["claw_steps"] = [os.path.basename(p) for p in coll["amr_steps"]]
+# A field the files lack fails on the worker thread: an error, no file written.
+scene.render.engine = "AMR_STITCH"
+scene.render.resolution_x, scene.render.resolution_y = ARGS["size"]
+mod("framing").frame_camera(scene, coll)
+exr_settings()
+coll.amr.field = "no_such_field"
+try:
+    RESULT["bad_field"] = still("bad_field.exr", frame=1)
+except RuntimeError as exc:
+    RESULT["bad_field"] = str(exc)
 
 # --- greyed-out entries say why
 bpy.ops.wm.read_homefile(use_empty=True)
