@@ -109,7 +109,8 @@ class AMRLookSettings(bpy.types.PropertyGroup):
     boxes_in_render: BoolProperty(
         name="Boxes in Render",
         description="Draw the grid boxes of the levels shown in the viewport into the "
-        "rendered passes, in the level colours (drawn over the volume)",
+        "render in the level colours; in the final image lines behind the volume are dimmed "
+        "by it (one more render), in the progressive passes they are drawn over it",
         default=False,
     )
     box_line_width: FloatProperty(
@@ -214,6 +215,29 @@ def draw_boxes(request: dict | None, snap: object, image: np.ndarray, levels: tu
     cam = amrstitch.Camera.from_matrices(snap.view, snap.projection, snap.width, snap.height)
     edges = [(lev, e) for lev, e in request["edges"] if lev in levels]
     return overlay.draw_boxes(image, cam, edges, request["width"], request["opacity"])
+
+
+def boxes_at_depth(request: dict | None, snap: object, image: np.ndarray) -> np.ndarray:
+    """The complete image with every shown level's boxes, depth-correct: line points
+    behind volume are dimmed by the volume's transmittance in front of them (one more
+    render of the complete image, its rays ending at the lines)."""
+    if request is None:
+        return image
+    import amrstitch
+    from amrstitch import overlay
+
+    from . import render_job
+
+    cam = amrstitch.Camera.from_matrices(snap.view, snap.projection, snap.width, snap.height)
+    layer, depth = overlay.line_layer(
+        image.shape[:2], cam, request["edges"], request["width"], request["opacity"]
+    )
+    front = None
+    for rendered in render_job.passes(snap, None, depth=depth, progressive=False):
+        front = rendered.image
+    if front is None:
+        return draw_boxes(request, snap, image, tuple(range(64)))
+    return overlay.composite_at_depth(image, front, layer)
 
 
 def legend_outputs(request: dict | None, image: np.ndarray, stem: str) -> tuple:

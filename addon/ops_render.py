@@ -58,7 +58,10 @@ def render_to_files(
     if last is not None:
         show_pass(snap.name, last.image)
         if not control.cancelled:
-            final, legend_files = look.legend_outputs(snap.extra.get("legend"), last_image, stem)
+            final = last_image
+            if snap.extra.get("boxes") is not None:  # the complete image: depth-correct
+                final = look.boxes_at_depth(snap.extra["boxes"], snap, last.image)
+            final, legend_files = look.legend_outputs(snap.extra.get("legend"), final, stem)
             written += write_pass(final, stem, background) + legend_files
     return written
 

@@ -87,8 +87,11 @@ def transfer_default() -> np.ndarray:
     return np.stack([pos, pos, pos, pos], axis=1)
 
 
-def passes(snap: RenderSnapshot, control: object) -> Iterator[object]:
-    """Load (cached), build the mesh (cached) and yield the renderer's passes."""
+def passes(snap: RenderSnapshot, control: object, **limits: object) -> Iterator[object]:
+    """Load (cached), build the mesh (cached) and yield the renderer's passes.
+
+    limits: more amrstitch.render arguments (depth=..., progressive=False), e.g. for
+    the depth-correct box overlay."""
     import amrstitch
 
     mesh = dataset.mesh(snap.path, snap.field, snap.max_level)
@@ -107,6 +110,7 @@ def passes(snap: RenderSnapshot, control: object) -> Iterator[object]:
         mapping=snap.mapping,
         control=control,
         check_watertight=snap.check_watertight,
+        **limits,
     )
 
 

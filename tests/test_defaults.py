@@ -179,8 +179,12 @@ def test_cli_options_legend_boxes_colormap_contours(tmp_path):
     legend_png = _read(out / "fort_q0000_legend.png")
     assert legend_png.shape[0] == 180 and legend_png.shape[1] < 100
     final, last = _read(out / "fort_q0000.exr"), _read(out / "fort_q0000_pass1.exr")
-    changed = np.any(final != last, axis=-1)  # the legend went into the final image only
-    assert changed.any() and np.flatnonzero(changed.any(axis=0)).min() >= 320 - 100
+    # The legend's panel went into the final image at the right edge (the passes have none).
+    width = legend_png.shape[1]
+    panel = final[:, 320 - 6 - width : 320 - 6, 3]
+    assert (panel >= 0.8).mean() > 0.9 and (
+        last[:, 320 - 6 - width : 320 - 6, 3] >= 0.8
+    ).mean() < 0.5
     # Box lines: opaque-ish pixels in the level colours.
     lines = last[..., 3] > 0.79
     assert lines.mean() > 0.005

@@ -298,19 +298,19 @@ def render_command(args: argparse.Namespace) -> int:
     print(f"amrstitch: field {h.field}, range {vmin:.6g} .. {vmax:.6g} ({scale})")
     last = None
     cracked = False
+    mesh = amrstitch.Mesh(h)
+    settings = dict(
+        level_opacity=opacity,
+        level_saturation=saturation,
+        order=args.order,
+        samples_per_cell=args.samples_per_cell,
+        mapping=args.mapping,
+    )
+    full = None
     for index, rendered in enumerate(
-        amrstitch.render(
-            amrstitch.Mesh(h),
-            cam,
-            tf,
-            level_opacity=opacity,
-            level_saturation=saturation,
-            order=args.order,
-            samples_per_cell=args.samples_per_cell,
-            mapping=args.mapping,
-            check_watertight=args.check_watertight,
-        )
+        amrstitch.render(mesh, cam, tf, check_watertight=args.check_watertight, **settings)
     ):
+        full = rendered.image
         image = rendered.image
         if args.boxes:
             from . import overlay
@@ -327,6 +327,13 @@ def render_command(args: argparse.Namespace) -> int:
         last = image
     if last is not None:
         final = last
+        if args.boxes:  # the complete image: lines dimmed by the volume in front of them
+            from . import overlay
+
+            edges = [(lev, overlay.box_edges(h, lev)) for lev in range(n)]
+            layer, depth = overlay.line_layer(full.shape[:2], cam, edges, args.boxes, 0.8)
+            front = amrstitch.render_image(mesh, cam, tf, depth=depth, **settings).image
+            final = overlay.composite_at_depth(full, front, layer)
         if args.legend or args.legend_in_image:
             from . import legend
 
