@@ -125,11 +125,13 @@ def _final(folder) -> np.ndarray:
 def test_blender_cli_defaults_only(tmp_path):
     args = {"tmp": str(tmp_path), "datasets": {k: str(v) for k, v in DATASETS.items()}}
     r = run_in_blender(BLENDER_CLI, args=args, timeout=600)
+    numbers = {}
     for name in DATASETS:
         assert r["rc"][name] == 0, r["_stdout"][-2000:]
         image = _final(tmp_path / name)
         assert image.shape == (270, 480, 4)
-        check_coverage(image, f"blender -c amr_render {name}")
+        numbers[name] = check_coverage(image, f"blender -c amr_render {name}")
+    print("blender -c amr_render coverage:", numbers)
 
 
 def test_python_cli_defaults_only(tmp_path):
@@ -146,7 +148,8 @@ def test_python_cli_defaults_only(tmp_path):
         )  # fmt: skip
         assert proc.returncode == 0, proc.stderr
         assert "field density" in proc.stdout
-        check_coverage(_final(out), f"python -m amrstitch render {name}")
+        numbers = check_coverage(_final(out), f"python -m amrstitch render {name}")
+        print(f"python -m amrstitch render {name} coverage:", numbers)
         # The PNG preview is opaque over the dark default background.
         inp = oiio.ImageInput.open(str([p for p in out.glob("*.png") if "_pass" not in p.name][0]))
         png = np.asarray(inp.read_image("uint8"))

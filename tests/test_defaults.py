@@ -129,7 +129,8 @@ def test_fit_distance_frames_every_corner_tightly(direction):
 
 
 def test_colormap_tables_match_matplotlib():
-    mpl = pytest.importorskip("matplotlib")
+    import matplotlib as mpl  # installed in .venv by .ci/dev.sh (for this check only)
+
     t = np.arange(256) / 255  # entry k of a 256-entry matplotlib map sits at k / 255
     for name in colormaps.COLORMAPS:
         ref = mpl.colormaps[name](t)[:, :3]
