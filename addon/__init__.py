@@ -3,19 +3,46 @@
 from . import (
     cli,
     dataset,
+    engine,
+    engine_panels,
+    file_handler,
+    handlers,
     look,
     ops_import,
     ops_render,
+    ops_series,
     ops_settings,
     ops_view,
     panels,
     panels_table,
+    prefs,
     properties,
+    series_panel,
+    series_steps,
 )
 
-# Registration order: property groups first (look is nested in properties), CLI last.
-_MODULES = (look, properties, dataset, ops_import, ops_settings, ops_view, ops_render, panels,
-            panels_table, cli)  # fmt: skip
+# Registration order: property groups first (look is nested in properties), operators and
+# panels after what they use, handlers once everything they call exists, CLI last.
+_MODULES = (
+    look,
+    properties,
+    series_steps,
+    dataset,
+    prefs,
+    ops_import,
+    ops_settings,
+    ops_view,
+    ops_render,
+    ops_series,
+    engine,
+    panels,
+    panels_table,
+    series_panel,
+    engine_panels,
+    file_handler,
+    handlers,
+    cli,
+)
 
 
 def register() -> None:

@@ -10,7 +10,7 @@ from bpy_extras.io_utils import ImportHelper
 from amrstitch import defaults
 from amrstitch.layout import read_layout
 
-from . import boxes, dataset, framing, panels_table, transfer
+from . import boxes, dataset, framing, panels_table, series_steps, transfer
 from .properties import KEY_FIELD, KEY_FIELDS, KEY_PATH, KEY_TIME
 
 
@@ -132,11 +132,30 @@ class IMPORT_SCENE_OT_amr_hierarchy(bpy.types.Operator, ImportHelper):
     max_level: IntProperty(
         name="Max Level", description="Finest level to load (-1: all)", default=-1, min=-1
     )
+    sequence: BoolProperty(
+        name="Time Series",
+        description="Import the numbered siblings too (plotfile folders, fort.qNNNN, .npz) "
+        "as a series bound to the timeline, one step per frame from the start frame",
+        default=False,
+    )
+
+    def invoke(self, context: bpy.types.Context, event: bpy.types.Event) -> set[str]:
+        # The dialog offers the series by default; a dropped file only if it has siblings.
+        if self.properties.is_property_set("filepath"):  # drag and drop onto the 3D View
+            path = dataset.normalise_path(self.filepath)
+            if not self.properties.is_property_set("sequence"):
+                self.sequence = series_steps.has_siblings(path)
+            return context.window_manager.invoke_props_dialog(self, title=path)
+        if not self.properties.is_property_set("sequence"):
+            self.sequence = True
+        return super().invoke(context, event)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         path = dataset.normalise_path(bpy.path.abspath(self.filepath))  # "//" = .blend dir
         max_level = None if self.max_level < 0 else self.max_level
         try:  # headers and boxes only: field data is read on the first render
+            steps, times, index = series_steps.plan_import(path, self.sequence, context.scene)
+            path = steps[index].path
             layout = read_layout(path, max_level)
             field = self.field or defaults.choose_field(layout.fields, layout.field_ranges)
             if field not in layout.fields:
@@ -149,12 +168,18 @@ class IMPORT_SCENE_OT_amr_hierarchy(bpy.types.Operator, ImportHelper):
         coll = build_dataset(context, layout, path, field, self.scale)
         coll.amr.max_level = self.max_level
         coll.amr.field_auto = not self.field and not layout.field_ranges
+        series_steps.bind(coll, steps, times, context.scene.frame_start)
+        coll.amr_series.shown = index
         select_dataset(context, coll)
         if self.frame_camera and not framing.camera_frames(context.scene, coll):
             framing.aim_camera(context.scene, coll)
         if not bpy.app.background:
             use_object_colour_for_wires(context)
         self.report({"INFO"}, f"Imported {coll.name}: {layout.num_levels} levels, field {field}")
+        if len(steps) > 1:
+            first, last = series_steps.frame_range(coll)
+            self.report({"INFO"}, f"{coll.name}: a series of {len(steps)} steps, frames "
+                        f"{first}-{last} (AMR > Series and Files)")  # fmt: skip
         return {"FINISHED"}
 
 

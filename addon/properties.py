@@ -12,6 +12,7 @@ from bpy.props import (
 )
 
 from . import look
+from .path_props import BLEND_RELATIVE
 
 # No `from __future__ import annotations` here: bpy reads property annotations live.
 
@@ -266,6 +267,7 @@ class AMRSceneSettings(bpy.types.PropertyGroup):
         description="Folder for the passes written by background renders",
         default="//amr_render",
         subtype="DIR_PATH",
+        options=BLEND_RELATIVE,
     )
 
 
