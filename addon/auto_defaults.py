@@ -6,6 +6,7 @@ and again after the field changes. A range or scale the user typed is kept.
 """
 
 import bpy
+import numpy as np
 
 from amrstitch import defaults
 
@@ -56,8 +57,9 @@ def apply_value_defaults(coll: bpy.types.Collection, force: bool = False) -> tup
         s.value_scale = scale
         s.range_auto = s.scale_auto = False
     except (AttributeError, RuntimeError):  # "Writing to ID classes ... not allowed"
-        pass
-    return vmin, vmax, scale
+        # Rounded as the (float32) properties would hold them: the same picture later.
+        return float(np.float32(vmin)), float(np.float32(vmax)), scale
+    return s.value_min, s.value_max, s.value_scale  # as stored (float32), as later renders
 
 
 def ensure_defaults(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -> tuple:

@@ -119,12 +119,16 @@ RESULT["still"] = still("still.exr")
 coll.amr.check_watertight = True  # the engine reports the chain check
 still("checked.exr")
 coll.amr.check_watertight = False
+kept = (coll.amr.value_min, coll.amr.value_max, coll.amr.value_scale)
 coll.amr.field = "no_such_field"  # fails on the worker thread: an error, no file
 try:
     RESULT["bad_field"] = still("bad_field.exr")
 except RuntimeError as exc:
     RESULT["bad_field"] = str(exc)
 coll.amr.field = "density"
+# A field change resets the range to the data's defaults; the reference below renders
+# with the range the still had.
+coll.amr.value_min, coll.amr.value_max, coll.amr.value_scale = kept
 
 # The engine's pass loop, driven as the engine drives it: every pass is shown with its
 # stats for the status line; once test_break is true (Esc) nothing more is shown.

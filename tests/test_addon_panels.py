@@ -69,7 +69,7 @@ def test_panels_draw_with_valid_properties_operators_and_icons():
     assert r["problems"] == []
     assert r["before"] == ["VIEW3D_PT_amr_dataset"]  # only the import button then
     assert len(r["after"]) == 7  # dataset, transfer, levels, quality, render, series, table
-    assert len(r["engine_FRAMES"]) == 8  # and the engine's two in Properties > Render
+    assert len(r["engine_FRAMES"]) == 9  # the 7 above and the engine's two in Properties > Render
     drawn = {tuple(c) for c in r["calls"]}
     for prop in ("dataset", "field", "value_min_text", "value_max_text", "value_scale", "density",
                  "colormap", "style", "background", "transparent", "legend",
