@@ -123,20 +123,20 @@ def render_brick(
             "rays clipped to the brick (per-pixel ray ranges from the renderer)"
         )
     width, height = (int(v) for v in settings.size)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     region = plan_.region(index)
     if isinstance(plan_.source, (str, os.PathLike)):
         h = load_region(plan_.source, region, plan_.field, plan_.max_level)
     else:
         h = crop_hierarchy(plan_.source, region)
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     stats = {"index": index, "brick": plan_.bricks[index], "region": region, "pid": os.getpid()}
     if h is None:
         image = np.zeros((height, width, 4), dtype=np.float32)
         stats.update(cells=0, load_s=t1 - t0, mesh_s=0.0, render_s=0.0)
         return {"image": image, "stats": {**stats, "peak_rss": _peak_rss_bytes()}}
     mesh = Mesh(h)
-    t2 = time.perf_counter()
+    t2, c2 = time.perf_counter(), time.process_time()
     n = h.num_levels
     rendered = render_image(
         mesh,
@@ -149,7 +149,9 @@ def render_brick(
         threads=settings.threads,
         clip=plan_.clip_box(index),
     )
-    t3 = time.perf_counter()
+    t3, c3 = time.perf_counter(), time.process_time()
+    # CPU seconds beside wall seconds: on a shared machine they measure the work itself.
+    stats.update(load_cpu_s=c1 - c0, mesh_cpu_s=c2 - c1, render_cpu_s=c3 - c2)
     stats.update(
         cells=int(h.num_cells),
         data_bytes=int(h.memory_bytes),
