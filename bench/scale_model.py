@@ -21,11 +21,13 @@ DASK_TASK_S = 2e-3  # scheduler round trip per task (order of magnitude of Dask'
 GHOST = 2  # level-0 cells per brick face
 IMAGE = (1920, 1080)
 FS_BYTES_PER_S = 20e9  # aggregate parallel file system read rate
+COVERAGE = 0.5  # fraction of the image the whole domain covers
 STORED_BYTES_PER_CELL = 8  # float64 plotfiles
 
 
 def inputs(path: Path) -> dict:
     r = json.loads(path.read_text())
+    px = json.loads((path.parent / "dask_brick_pixels.json").read_text())
     per = []
     for run in r["runs"]:
         for st in run["stats"]:
@@ -63,6 +65,9 @@ def inputs(path: Path) -> dict:
         cells=r["cells"],
         refined=r["cells"] / level0 if level0 else 9.0,
         commit=r["commit"],
+        per_cell=px["per_cell_s"],
+        per_pixel=px["pixel_s"],
+        pixel_cells=px["cells"],
     )
 
 
@@ -92,6 +97,15 @@ def composite_s(workers: int, net: tuple[float, float], over_px: float, kind: st
     raise ValueError(kind)
 
 
+def render_s(n: float, workers: int, m: dict) -> float:
+    """Per-brick render: a part per cell, and a part per covered pixel that grows with the
+    brick's depth (cells a ray crosses ~ n^(1/3)); a brick covers ~P^(-2/3) of the
+    domain's image."""
+    pixels = IMAGE[0] * IMAGE[1] * COVERAGE * workers ** (-2 / 3)
+    depth = (n / m["pixel_cells"]) ** (1 / 3)
+    return n * m["per_cell"] + pixels * m["per_pixel"] * depth
+
+
 def table(m: dict) -> str:
     out = []
     head = "| cells | workers | cells/worker (ghost incl.) | load s | mesh s | render s |"
@@ -101,7 +115,7 @@ def table(m: dict) -> str:
         for workers in (16, 64, 256, 1024):
             n = cells / workers * ghost_factor(cells, workers, m["refined"])
             load = max(n / m["load"], cells * STORED_BYTES_PER_CELL / FS_BYTES_PER_S)
-            mesh, render = n / m["mesh"], n / m["render"]
+            mesh, render = n / m["mesh"], render_s(n, workers, m)
             net = NETWORKS["10 GbE"]
             comp = [
                 composite_s(workers, net, m["over_px"], k)
@@ -143,6 +157,10 @@ def main() -> None:
     print(
         f"  over() {m['over_px'] * 1e9:.2f} ns/pixel, loopback transfer "
         f"{m['loopback'] / 1e9:.2f} GB/s; cells per level-0 cell {m['refined']:.1f}"
+    )
+    print(
+        f"  render {m['per_cell'] * 1e9:.0f} ns/cell + {m['per_pixel'] * 1e6:.1f} us per "
+        f"covered pixel of a {m['pixel_cells'] / 1e6:.1f}M-cell brick (bench_brick_pixels.py)"
     )
     print()
     print(table(m))
