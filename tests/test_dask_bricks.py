@@ -213,3 +213,16 @@ def test_over_tree_equals_serial_front_to_back_composite():
     np.testing.assert_array_equal(over(np.zeros_like(images[0]), images[1]), images[1])
     with pytest.raises(ValueError, match="differ in shape"):
         over(images[0], images[1][:3])
+
+
+def test_bad_brick_requests_are_clear_errors():
+    h = hierarchy("touching")
+    with pytest.raises(ValueError, match="too small for 9000 bricks"):
+        split(layout_of_hierarchy(h), 9000)
+    with pytest.raises(ValueError, match="must be >= 1"):
+        split(layout_of_hierarchy(h), 0)
+    from amrstitch.distributed import CameraSpec
+    from amrstitch.distributed.bricks import render_bricked
+
+    with pytest.raises(TypeError, match="give its file path"):
+        render_bricked(h, CameraSpec(), bricks=2, workers=2)

@@ -199,21 +199,26 @@ def render_bricked(
     single-process render(mesh, camera, tf) up to rounding (1e-6 per channel).
     """
     settings = settings or RenderSettings()
-    p = plan(source, bricks, ghost, settings.field, settings.max_level)
-    if settings.range is None and not np.all(np.isfinite(p.domain.value_range)):
-        raise ValueError(f"{source}: no value range in the headers; give settings.range")
-    cam = camera.framed(p.domain)
-    view = cam.build(settings.size)  # for the view order only
     if workers == 0 and client is None and scheduler is None:
-        return render_bricked_here(p, cam, settings, with_stats=True)
-    if not isinstance(p.source, str):
+        p = plan(source, bricks, ghost, settings.field, settings.max_level)
+        return render_bricked_here(p, _framed(p, camera, settings), settings, with_stats=True)
+    from .._core import Hierarchy
+
+    if isinstance(source, Hierarchy):
         raise TypeError("a Hierarchy in memory cannot go to workers; give its file path")
+    source = os.fspath(source)
     from .cluster import dask_client
 
     if client is not None:
-        return _on_cluster(client, p, cam, view, settings, retries)
+        return _on_cluster(client, source, bricks, ghost, camera, settings, retries)
     with dask_client(scheduler, workers, timeout=timeout) as c:
-        return _on_cluster(c, p, cam, view, settings, retries)
+        return _on_cluster(c, source, bricks, ghost, camera, settings, retries)
+
+
+def _framed(p: BrickPlan, camera: CameraSpec, settings: RenderSettings) -> CameraSpec:
+    if settings.range is None and not np.all(np.isfinite(p.domain.value_range)):
+        raise ValueError(f"{p.source}: no value range in the headers; give settings.range")
+    return camera.framed(p.domain)
 
 
 def render_bricked_here(
@@ -269,13 +274,19 @@ def submit_frame(
 
 def _on_cluster(
     client: object,
-    p: BrickPlan,
-    cam: CameraSpec,
-    view: object,
+    source: str,
+    bricks: int,
+    ghost: int,
+    camera: CameraSpec,
     settings: RenderSettings,
     retries: int,
 ) -> tuple[np.ndarray, list[dict]]:
-    frame = submit_frame(client, p, cam, view, settings, retries)
+    # Planned on a worker: a plotfile needs only its headers, other formats are loaded
+    # there, never on the client.
+    p = client.submit(plan, source, bricks, ghost, settings.field, settings.max_level,
+                      pure=False).result()  # fmt: skip
+    cam = _framed(p, camera, settings)
+    frame = submit_frame(client, p, cam, cam.build(settings.size), settings, retries)
     try:
         return frame.image.result(), client.gather(frame.stats)
     except BaseException:
