@@ -7,9 +7,7 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
-from amrstitch.cli import slab_opacity  # shared with the batch CLI
-
-from . import camera, dataset, series_steps, transfer
+from . import auto_defaults, camera, dataset, look, series_steps
 
 
 @dataclass
@@ -61,6 +59,7 @@ def snapshot(
     coll = coll or active_dataset(scene)
     if coll is None:
         raise ValueError("No AMR dataset in the scene (File > Import > AMR Hierarchy)")
+    auto_defaults.ensure_defaults(scene, coll)  # range and scale from the data, once
     s = coll.amr
     frame = float(scene.frame_current if frame is None else frame)
     step = series_steps.step_index(coll, frame)
@@ -76,11 +75,7 @@ def snapshot(
         view, projection, width, height = camera.camera_matrices(
             scene, data_to_world, depsgraph, camera_object
         )
-    # The ramp's alpha times density is extinction per world unit; the renderer wants
-    # the opacity of a slab one data unit thick.
-    data_unit = float(np.mean(data_to_world.to_scale())) if data_to_world else 1.0
-    rgba = transfer.sample_ramp(s.ramp.color_ramp) if s.ramp else transfer_default()
-    rgba[:, 3] = slab_opacity(rgba[:, 3], s.density * data_unit)
+    rgba = look.transfer_rgba(coll)  # density is relative to the domain: no world scale
     if not s.value_min < s.value_max:
         raise ValueError("The value range needs Min below Max")
     if s.value_scale == "LOG" and (s.value_min <= 0.0 or s.value_max <= 0.0):
@@ -107,6 +102,12 @@ def snapshot(
         frame=frame,
         step=step,
         num_steps=len(series_steps.step_paths(coll)),
+        extra={
+            "png_background": look.png_background(coll),
+            "tf_unit": look.transfer_unit(coll),
+            "legend": look.legend_request(coll),
+            "boxes": look.boxes_request(coll),
+        },
     )
 
 
@@ -121,7 +122,8 @@ def passes(snap: RenderSnapshot, control: object) -> Iterator[object]:
 
     mesh = dataset.mesh(snap.path, snap.field, snap.max_level)
     cam = amrstitch.Camera.from_matrices(snap.view, snap.projection, snap.width, snap.height)
-    tf = amrstitch.TransferFunction(snap.rgba, snap.vmin, snap.vmax, snap.value_scale)
+    unit = snap.extra.get("tf_unit", 1.0)  # the slab thickness the table's alpha is for
+    tf = amrstitch.TransferFunction(snap.rgba, snap.vmin, snap.vmax, snap.value_scale, unit)
     num_levels = dataset.hierarchy(snap.path, snap.field, snap.max_level).num_levels
     yield from amrstitch.render(
         mesh,

@@ -155,7 +155,8 @@ def reference(frame, path):
     camera = amrstitch.Camera.from_matrices(np.array(view), np.array(proj), w, h)
     snap = mod("render_job").snapshot(scene)
     s = coll.amr
-    tf = amrstitch.TransferFunction(snap.rgba, s.value_min, s.value_max, s.value_scale.lower())
+    tf = amrstitch.TransferFunction(snap.rgba, s.value_min, s.value_max, s.value_scale.lower(),
+                                    snap.extra.get("tf_unit", 1.0))
     h_ = amrstitch.load(path)
     out = amrstitch.render_image(
         amrstitch.Mesh(h_), camera, tf,

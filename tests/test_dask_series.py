@@ -89,7 +89,7 @@ def test_frames_equal_serial_and_render_command(tmp_path, client):
         assert a[..., 3].max() > 0.05  # not blank
         images.append(a)
         # The batch render command, given this step's camera, writes the same final image.
-        cam = cams.at(i, len(steps), describe_step(steps[0], settings))
+        cam = cams.at(i, len(steps), describe_step(steps[0], settings), SIZE)
         cli = tmp_path / f"cli{i}"
         argv = ["render", steps[i], "--out", str(cli), "--size", *map(str, SIZE)]
         argv += ["--eye", *map(str, cam.eye), "--target", *map(str, cam.target)]
@@ -120,10 +120,10 @@ def test_camera_json_list_keyframes_and_errors(tmp_path, client):
     ]}))  # fmt: skip
     keys = load_camera_path(path)
     dom = Domain((0.0,) * 3, (1.0,) * 3, (0.0, 1.0))
-    assert keys.at(0, 10, dom).eye == (0.0, -4.0, 0.0)
-    mid = keys.at(3, 10, dom)
+    assert keys.at(0, 10, dom, SIZE).eye == (0.0, -4.0, 0.0)
+    mid = keys.at(3, 10, dom, SIZE)
     assert mid.eye == (1.0, -3.0, 0.0) and mid.target == (0.0, 0.0, 0.5) and mid.fov == 35.0
-    assert keys.at(9, 10, dom).eye == (4.0, 0.0, 0.0)
+    assert keys.at(9, 10, dom, SIZE).eye == (4.0, 0.0, 0.0)
     path.write_text(json.dumps({"eye": [1, 2], "target": [0, 0, 0]}))
     with pytest.raises(ValueError, match="eye must be 3 finite numbers"):
         load_camera_path(path)
@@ -132,7 +132,7 @@ def test_camera_json_list_keyframes_and_errors(tmp_path, client):
         load_camera_path(path)
     two = CameraPath(cameras=(CameraSpec(), CameraSpec()))
     with pytest.raises(ValueError, match="2 cameras for 3 steps"):
-        two.at(0, 3, dom)
+        two.at(0, 3, dom, SIZE)
 
 
 def test_lost_worker_step_is_rerun(tmp_path, client):

@@ -59,10 +59,13 @@ class BrickPlan:
         return self.layout.world(self.bricks[index])
 
 
-def _domain_of_layout(layout: Layout, value_range: tuple[float, float] | None) -> Domain:
+def _domain_of_layout(
+    layout: Layout, value_range: tuple[float, float] | None, field: str
+) -> Domain:
+    """Bounds, field and the data's min..max (linear): a frame planned from headers."""
     lo, hi = layout.world(Brick(*layout.domain))
     vr = value_range if value_range is not None else (float("nan"), float("nan"))
-    return Domain(lo, hi, vr, len(layout.boxes), layout.num_cells)
+    return Domain(lo, hi, vr, len(layout.boxes), layout.num_cells, field)
 
 
 def plan(
@@ -88,7 +91,7 @@ def plan(
         layout = plotfile_layout(header)
         comp = choose_field(str(header.path), header.fields, field)
         bricks, tree = split(layout, count)
-        domain = _domain_of_layout(layout, header_value_range(header, comp))
+        domain = _domain_of_layout(layout, header_value_range(header, comp), header.fields[comp])
         src = os.fspath(source)
         return BrickPlan(src, layout, tuple(bricks), tree, ghost, domain, field, max_level)
     else:
@@ -96,7 +99,7 @@ def plan(
         source = os.fspath(source)
     layout = layout_of_hierarchy(h)
     bricks, tree = split(layout, count)
-    domain = _domain_of_layout(layout, tuple(float(v) for v in h.value_range))
+    domain = _domain_of_layout(layout, tuple(float(v) for v in h.value_range), h.field)
     return BrickPlan(source, layout, tuple(bricks), tree, ghost, domain, field, max_level)
 
 
@@ -140,7 +143,7 @@ def render_brick(
     n = h.num_levels
     rendered = render_image(
         mesh,
-        camera.build(settings.size),
+        camera.build(settings.size, plan_.domain),
         transfer_function(settings, plan_.domain),
         level_opacity=level_weights(settings.opacity, n),
         level_saturation=level_weights(settings.saturation, n),
@@ -218,7 +221,7 @@ def render_bricked(
 def _framed(p: BrickPlan, camera: CameraSpec, settings: RenderSettings) -> CameraSpec:
     if settings.range is None and not np.all(np.isfinite(p.domain.value_range)):
         raise ValueError(f"{p.source}: no value range in the headers; give settings.range")
-    return camera.framed(p.domain)
+    return camera.framed(p.domain, settings.size)
 
 
 def render_bricked_here(
@@ -226,7 +229,7 @@ def render_bricked_here(
 ) -> np.ndarray | tuple[np.ndarray, list[dict]]:
     """Every brick in this process, one after another, composited in view order."""
     parts = [render_brick(p, i, cam, settings) for i in range(len(p.bricks))]
-    view = cam.build(settings.size)
+    view = cam.build(settings.size, p.domain)
     image = _image(reduce_tree(p.tree, p.layout, view, lambda i: parts[i], composite_parts))
     return (image, [q["stats"] for q in parts]) if with_stats else image
 
@@ -245,14 +248,10 @@ class FrameFutures:
 
 
 def submit_frame(
-    client: object,
-    p: BrickPlan,
-    cam: CameraSpec,
-    view: object,
-    settings: RenderSettings,
-    retries: int,
+    client: object, p: BrickPlan, cam: CameraSpec, settings: RenderSettings, retries: int
 ) -> FrameFutures:
     """Submit the bricks of a frame and its compositing tree; nothing waits here."""
+    view = cam.build(settings.size, p.domain)  # for the view order
     run = uuid.uuid4().hex[:8]
     leaves = [
         client.submit(render_brick, p, i, cam, settings, retries=retries, key=f"brick-{i}-{run}")
@@ -286,7 +285,7 @@ def _on_cluster(
     p = client.submit(plan, source, bricks, ghost, settings.field, settings.max_level,
                       pure=False).result()  # fmt: skip
     cam = _framed(p, camera, settings)
-    frame = submit_frame(client, p, cam, cam.build(settings.size), settings, retries)
+    frame = submit_frame(client, p, cam, settings, retries)
     try:
         return frame.image.result(), client.gather(frame.stats)
     except BaseException:

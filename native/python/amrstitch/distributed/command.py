@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .. import colormaps, defaults
+from ..cli import DEFAULT_BACKGROUND
+
 HELP = "render every step of a series over Dask workers (pip install 'amrstitch[dask]')"
 
 
@@ -35,9 +38,20 @@ def add_series_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--fov", type=float, default=40.0, help="vertical field of view, degrees")
     s.add_argument("--ortho-scale", type=float, help="orthographic view height instead")
     s.add_argument("--orbit", type=float, default=0.0, help="turn the eye by DEG over the series")
-    s.add_argument("--range", type=float, nargs=2, metavar=("MIN", "MAX"))
-    s.add_argument("--log", action="store_true", help="log scale transfer function")
-    s.add_argument("--density", type=float, help="extinction per unit length at alpha 1")
+    s.add_argument(
+        "--range", type=float, nargs=2, metavar=("MIN", "MAX"), help="default: from step 1"
+    )
+    s.add_argument("--log", action="store_true", help="log scale (default: from step 1)")
+    s.add_argument("--linear", action="store_true", help="linear scale (default: from step 1)")
+    s.add_argument(
+        "--density", type=float, default=defaults.DEFAULT_DENSITY, help="optical depth at alpha 1"
+    )
+    s.add_argument("--colormap", choices=colormaps.COLORMAPS, help="colour map")
+    s.add_argument("--contours", type=int, default=0, metavar="N", help="N opacity bands")
+    s.add_argument(
+        "--background", type=float, nargs=3, default=DEFAULT_BACKGROUND, metavar=("R", "G", "B")
+    )
+    s.add_argument("--transparent", action="store_true", help="PNG with alpha")
     s.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
     s.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
     s.add_argument("--samples-per-cell", type=int, default=4)
@@ -79,7 +93,11 @@ def series_command(args: argparse.Namespace) -> int:
             size=tuple(args.size),
             range=tuple(args.range) if args.range else None,
             log=args.log,
+            linear=args.linear,
             density=args.density,
+            colormap=args.colormap,
+            contours=args.contours,
+            background=None if args.transparent else tuple(args.background),
             opacity=tuple(args.opacity or ()),
             saturation=tuple(args.saturation or ()),
             samples_per_cell=args.samples_per_cell,

@@ -37,10 +37,13 @@ class SeriesError(RuntimeError):
 
 
 def describe_step(path: str, settings: RenderSettings) -> Domain:
-    """World bounds and value range of one step (runs on a worker)."""
-    from .. import load
+    """World bounds, field and default value range and scale of one step, chosen as
+    `python -m amrstitch render` chooses them (runs on a worker)."""
+    from ..cli import load_default_field
 
-    return domain_of(load(path, field=settings.field, max_level=settings.max_level))
+    h = load_default_field(path, settings.field, settings.max_level)
+    auto = settings.range is None or not (settings.log or settings.linear)
+    return domain_of(h, auto=auto)
 
 
 def render_step(
@@ -68,11 +71,11 @@ def render_step(
     if skip_existing and all(os.path.exists(f) for f in info["files"]):
         return {**info, "skipped": True}
     t0 = time.perf_counter()
-    h = load(path, field=settings.field, max_level=settings.max_level)
+    h = load(path, field=domain.field, max_level=settings.max_level)  # the series' field
     t1 = time.perf_counter()
     mesh = Mesh(h)
     t2 = time.perf_counter()
-    camera = cameras.at(index, count, domain).build(settings.size)
+    camera = cameras.at(index, count, domain, settings.size).build(settings.size, domain)
     n = h.num_levels
     rendered = render_image(
         mesh,
@@ -86,7 +89,7 @@ def render_step(
     )
     t3 = time.perf_counter()
     os.makedirs(out_dir, exist_ok=True)
-    files = write_pass(rendered.image, stem)
+    files = write_pass(rendered.image, stem, settings.background)
     t4 = time.perf_counter()
     return {
         **info,
@@ -185,10 +188,11 @@ def _serial(
             if bricks > 1:
                 from .bricks import plan, render_bricked_here
 
-                p = replace(plan(step, bricks, field=settings.field,
+                p = replace(plan(step, bricks, field=domain.field,
                                  max_level=settings.max_level), domain=domain)  # fmt: skip
-                cam = cameras.at(i, len(steps), domain)
-                r = write_bricked(render_bricked_here(p, cam, settings), [], step, out, i)
+                cam = cameras.at(i, len(steps), domain, settings.size)
+                image = render_bricked_here(p, cam, settings)
+                r = write_bricked(image, [], step, out, i, settings.background)
             else:
                 r = render_step(step, out, i, len(steps), cameras, settings, domain, skip_existing)
         except Exception as e:  # noqa: BLE001 - reported per step, like the Dask path
@@ -252,13 +256,20 @@ def _distributed(
     return [results[s] for s in steps]
 
 
-def write_bricked(image: object, stats: list[dict], step: str, out_dir: str, index: int) -> dict:
+def write_bricked(
+    image: object,
+    stats: list[dict],
+    step: str,
+    out_dir: str,
+    index: int,
+    background: Sequence[float] | None = None,
+) -> dict:
     """Write a composited frame (runs on a worker) and sum up its bricks' work."""
     from ..cli import write_pass
 
     name = frame_name(step)
     os.makedirs(out_dir, exist_ok=True)
-    files = write_pass(image, os.path.join(out_dir, name))
+    files = write_pass(image, os.path.join(out_dir, name), background)
     total = {k: max((st[k] for st in stats), default=0.0) for k in ("load_s", "mesh_s", "render_s")}
     return {"index": index, "step": step, "name": name, "files": files, "skipped": False,
             "host": socket.gethostname(), "pid": os.getpid(), "bricks": stats, **total}  # fmt: skip
@@ -293,11 +304,11 @@ def _bricked(
             results[step] = {"index": i, "step": step, "name": frame_name(step),
                              "files": [stem + ".exr", stem + ".png"], "skipped": True}  # fmt: skip
             continue
-        cam = cameras.at(i, len(steps), domain)
-        frame = submit_frame(client, replace(p, domain=domain), cam, cam.build(settings.size),
-                             settings, retries)  # fmt: skip
+        cam = cameras.at(i, len(steps), domain, settings.size)
+        frame = submit_frame(client, replace(p, domain=domain), cam, settings, retries)
         frames.append(frame)
-        w = client.submit(write_bricked, frame.image, frame.stats, step, out, i, pure=False)
+        w = client.submit(write_bricked, frame.image, frame.stats, step, out, i,
+                          settings.background, pure=False)  # fmt: skip
         writes[w] = step
     failures = {}
     try:
