@@ -274,3 +274,18 @@ def test_steps_from_globs_folders_and_series(tmp_path):
         expand_steps([str(tmp_path / "notes.txt")])
     with pytest.raises(FileNotFoundError, match="no such file"):
         expand_steps([str(tmp_path / "missing.npz")])
+
+
+def test_defaults_equal_render_command_defaults(tmp_path, client):
+    """No camera, range or field given: the series takes the render command's defaults
+    from its first step, so that step's frame is the command's final image."""
+    steps = series(tmp_path, 2)
+    settings = RenderSettings(size=SIZE, samples_per_cell=2)
+    res = render_series(steps, tmp_path / "d", None, settings, client=client, on_step=None)
+    argv = ["render", steps[0], "--out", str(tmp_path / "cli"), "--size", *map(str, SIZE)]
+    assert main([*argv, "--samples-per-cell", "2"]) == 0
+    want = read_exr(tmp_path / "cli" / "step0000_npz.exr")
+    assert want[..., 3].max() > 0.05
+    np.testing.assert_array_equal(read_exr(res[0]["files"][0]), want)
+    png = tmp_path / "cli" / "step0000_npz.png"
+    np.testing.assert_array_equal(read_exr(res[0]["files"][1]), read_exr(png))  # backdrop
