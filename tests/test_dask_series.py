@@ -138,8 +138,8 @@ def test_camera_json_list_keyframes_and_errors(tmp_path, client):
 def test_lost_worker_step_is_rerun(tmp_path, client):
     """A worker is restarted while it renders a step; the step finishes elsewhere and the
     frame equals the serial one."""
-    steps = series(tmp_path, 2)
-    settings = RenderSettings(size=(160, 120), range=(1.0, 3.5), samples_per_cell=16)
+    steps = series(tmp_path, 4)  # several chances to find a worker mid-step
+    settings = RenderSettings(size=(200, 150), range=(1.0, 3.5), samples_per_cell=16)
     killed = []
 
     def kill_a_busy_worker():
