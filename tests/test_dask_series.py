@@ -289,3 +289,14 @@ def test_defaults_equal_render_command_defaults(tmp_path, client):
     np.testing.assert_array_equal(read_exr(res[0]["files"][0]), want)
     png = tmp_path / "cli" / "step0000_npz.png"
     np.testing.assert_array_equal(read_exr(res[0]["files"][1]), read_exr(png))  # backdrop
+
+
+def test_scheduler_address_connects_and_leaves_the_cluster_running(tmp_path, client, capsys):
+    steps = series(tmp_path, 2)
+    address = client.scheduler.address
+    argv = ["render-series", *steps, "--out", str(tmp_path / "o"), "--scheduler", address]
+    assert main([*argv, "--size", "16", "12", "--samples-per-cell", "1"]) == 0
+    err = capsys.readouterr().err
+    assert f"scheduler {address}" in err and "[2/2]" in err
+    assert (tmp_path / "o" / "step0001_npz.exr").is_file()
+    assert len(client.scheduler_info()["workers"]) == 2  # someone else's cluster: kept
