@@ -89,7 +89,7 @@ def test_frames_equal_serial_and_render_command(tmp_path, client):
         assert a[..., 3].max() > 0.05  # not blank
         images.append(a)
         # The batch render command, given this step's camera, writes the same final image.
-        cam = cams.at(i, len(steps), describe_step(steps[0], settings))
+        cam = cams.at(i, len(steps), describe_step(steps[0], settings), SIZE)
         cli = tmp_path / f"cli{i}"
         argv = ["render", steps[i], "--out", str(cli), "--size", *map(str, SIZE)]
         argv += ["--eye", *map(str, cam.eye), "--target", *map(str, cam.target)]
@@ -120,10 +120,10 @@ def test_camera_json_list_keyframes_and_errors(tmp_path, client):
     ]}))  # fmt: skip
     keys = load_camera_path(path)
     dom = Domain((0.0,) * 3, (1.0,) * 3, (0.0, 1.0))
-    assert keys.at(0, 10, dom).eye == (0.0, -4.0, 0.0)
-    mid = keys.at(3, 10, dom)
+    assert keys.at(0, 10, dom, SIZE).eye == (0.0, -4.0, 0.0)
+    mid = keys.at(3, 10, dom, SIZE)
     assert mid.eye == (1.0, -3.0, 0.0) and mid.target == (0.0, 0.0, 0.5) and mid.fov == 35.0
-    assert keys.at(9, 10, dom).eye == (4.0, 0.0, 0.0)
+    assert keys.at(9, 10, dom, SIZE).eye == (4.0, 0.0, 0.0)
     path.write_text(json.dumps({"eye": [1, 2], "target": [0, 0, 0]}))
     with pytest.raises(ValueError, match="eye must be 3 finite numbers"):
         load_camera_path(path)
@@ -132,14 +132,14 @@ def test_camera_json_list_keyframes_and_errors(tmp_path, client):
         load_camera_path(path)
     two = CameraPath(cameras=(CameraSpec(), CameraSpec()))
     with pytest.raises(ValueError, match="2 cameras for 3 steps"):
-        two.at(0, 3, dom)
+        two.at(0, 3, dom, SIZE)
 
 
 def test_lost_worker_step_is_rerun(tmp_path, client):
     """A worker is restarted while it renders a step; the step finishes elsewhere and the
     frame equals the serial one."""
-    steps = series(tmp_path, 2)
-    settings = RenderSettings(size=(160, 120), range=(1.0, 3.5), samples_per_cell=16)
+    steps = series(tmp_path, 4)  # several chances to find a worker mid-step
+    settings = RenderSettings(size=(200, 150), range=(1.0, 3.5), samples_per_cell=16)
     killed = []
 
     def kill_a_busy_worker():
@@ -274,3 +274,29 @@ def test_steps_from_globs_folders_and_series(tmp_path):
         expand_steps([str(tmp_path / "notes.txt")])
     with pytest.raises(FileNotFoundError, match="no such file"):
         expand_steps([str(tmp_path / "missing.npz")])
+
+
+def test_defaults_equal_render_command_defaults(tmp_path, client):
+    """No camera, range or field given: the series takes the render command's defaults
+    from its first step, so that step's frame is the command's final image."""
+    steps = series(tmp_path, 2)
+    settings = RenderSettings(size=SIZE, samples_per_cell=2)
+    res = render_series(steps, tmp_path / "d", None, settings, client=client, on_step=None)
+    argv = ["render", steps[0], "--out", str(tmp_path / "cli"), "--size", *map(str, SIZE)]
+    assert main([*argv, "--samples-per-cell", "2"]) == 0
+    want = read_exr(tmp_path / "cli" / "step0000_npz.exr")
+    assert want[..., 3].max() > 0.05
+    np.testing.assert_array_equal(read_exr(res[0]["files"][0]), want)
+    png = tmp_path / "cli" / "step0000_npz.png"
+    np.testing.assert_array_equal(read_exr(res[0]["files"][1]), read_exr(png))  # backdrop
+
+
+def test_scheduler_address_connects_and_leaves_the_cluster_running(tmp_path, client, capsys):
+    steps = series(tmp_path, 2)
+    address = client.scheduler.address
+    argv = ["render-series", *steps, "--out", str(tmp_path / "o"), "--scheduler", address]
+    assert main([*argv, "--size", "16", "12", "--samples-per-cell", "1"]) == 0
+    err = capsys.readouterr().err
+    assert f"scheduler {address}" in err and "[2/2]" in err
+    assert (tmp_path / "o" / "step0001_npz.exr").is_file()
+    assert len(client.scheduler_info()["workers"]) == 2  # someone else's cluster: kept

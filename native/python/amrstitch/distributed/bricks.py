@@ -59,10 +59,13 @@ class BrickPlan:
         return self.layout.world(self.bricks[index])
 
 
-def _domain_of_layout(layout: Layout, value_range: tuple[float, float] | None) -> Domain:
+def _domain_of_layout(
+    layout: Layout, value_range: tuple[float, float] | None, field: str
+) -> Domain:
+    """Bounds, field and the data's min..max (linear): a frame planned from headers."""
     lo, hi = layout.world(Brick(*layout.domain))
     vr = value_range if value_range is not None else (float("nan"), float("nan"))
-    return Domain(lo, hi, vr, len(layout.boxes), layout.num_cells)
+    return Domain(lo, hi, vr, len(layout.boxes), layout.num_cells, field)
 
 
 def plan(
@@ -88,7 +91,7 @@ def plan(
         layout = plotfile_layout(header)
         comp = choose_field(str(header.path), header.fields, field)
         bricks, tree = split(layout, count)
-        domain = _domain_of_layout(layout, header_value_range(header, comp))
+        domain = _domain_of_layout(layout, header_value_range(header, comp), header.fields[comp])
         src = os.fspath(source)
         return BrickPlan(src, layout, tuple(bricks), tree, ghost, domain, field, max_level)
     else:
@@ -96,7 +99,7 @@ def plan(
         source = os.fspath(source)
     layout = layout_of_hierarchy(h)
     bricks, tree = split(layout, count)
-    domain = _domain_of_layout(layout, tuple(float(v) for v in h.value_range))
+    domain = _domain_of_layout(layout, tuple(float(v) for v in h.value_range), h.field)
     return BrickPlan(source, layout, tuple(bricks), tree, ghost, domain, field, max_level)
 
 
@@ -123,24 +126,24 @@ def render_brick(
             "rays clipped to the brick (per-pixel ray ranges from the renderer)"
         )
     width, height = (int(v) for v in settings.size)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     region = plan_.region(index)
     if isinstance(plan_.source, (str, os.PathLike)):
         h = load_region(plan_.source, region, plan_.field, plan_.max_level)
     else:
         h = crop_hierarchy(plan_.source, region)
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     stats = {"index": index, "brick": plan_.bricks[index], "region": region, "pid": os.getpid()}
     if h is None:
         image = np.zeros((height, width, 4), dtype=np.float32)
         stats.update(cells=0, load_s=t1 - t0, mesh_s=0.0, render_s=0.0)
         return {"image": image, "stats": {**stats, "peak_rss": _peak_rss_bytes()}}
     mesh = Mesh(h)
-    t2 = time.perf_counter()
+    t2, c2 = time.perf_counter(), time.process_time()
     n = h.num_levels
     rendered = render_image(
         mesh,
-        camera.build(settings.size),
+        camera.build(settings.size, plan_.domain),
         transfer_function(settings, plan_.domain),
         level_opacity=level_weights(settings.opacity, n),
         level_saturation=level_weights(settings.saturation, n),
@@ -149,7 +152,9 @@ def render_brick(
         threads=settings.threads,
         clip=plan_.clip_box(index),
     )
-    t3 = time.perf_counter()
+    t3, c3 = time.perf_counter(), time.process_time()
+    # CPU seconds beside wall seconds: on a shared machine they measure the work itself.
+    stats.update(load_cpu_s=c1 - c0, mesh_cpu_s=c2 - c1, render_cpu_s=c3 - c2)
     stats.update(
         cells=int(h.num_cells),
         data_bytes=int(h.memory_bytes),
@@ -197,21 +202,26 @@ def render_bricked(
     single-process render(mesh, camera, tf) up to rounding (1e-6 per channel).
     """
     settings = settings or RenderSettings()
-    p = plan(source, bricks, ghost, settings.field, settings.max_level)
-    if settings.range is None and not np.all(np.isfinite(p.domain.value_range)):
-        raise ValueError(f"{source}: no value range in the headers; give settings.range")
-    cam = camera.framed(p.domain)
-    view = cam.build(settings.size)  # for the view order only
     if workers == 0 and client is None and scheduler is None:
-        return render_bricked_here(p, cam, settings, with_stats=True)
-    if not isinstance(p.source, str):
+        p = plan(source, bricks, ghost, settings.field, settings.max_level)
+        return render_bricked_here(p, _framed(p, camera, settings), settings, with_stats=True)
+    from .._core import Hierarchy
+
+    if isinstance(source, Hierarchy):
         raise TypeError("a Hierarchy in memory cannot go to workers; give its file path")
+    source = os.fspath(source)
     from .cluster import dask_client
 
     if client is not None:
-        return _on_cluster(client, p, cam, view, settings, retries)
+        return _on_cluster(client, source, bricks, ghost, camera, settings, retries)
     with dask_client(scheduler, workers, timeout=timeout) as c:
-        return _on_cluster(c, p, cam, view, settings, retries)
+        return _on_cluster(c, source, bricks, ghost, camera, settings, retries)
+
+
+def _framed(p: BrickPlan, camera: CameraSpec, settings: RenderSettings) -> CameraSpec:
+    if settings.range is None and not np.all(np.isfinite(p.domain.value_range)):
+        raise ValueError(f"{p.source}: no value range in the headers; give settings.range")
+    return camera.framed(p.domain, settings.size)
 
 
 def render_bricked_here(
@@ -219,7 +229,7 @@ def render_bricked_here(
 ) -> np.ndarray | tuple[np.ndarray, list[dict]]:
     """Every brick in this process, one after another, composited in view order."""
     parts = [render_brick(p, i, cam, settings) for i in range(len(p.bricks))]
-    view = cam.build(settings.size)
+    view = cam.build(settings.size, p.domain)
     image = _image(reduce_tree(p.tree, p.layout, view, lambda i: parts[i], composite_parts))
     return (image, [q["stats"] for q in parts]) if with_stats else image
 
@@ -238,14 +248,10 @@ class FrameFutures:
 
 
 def submit_frame(
-    client: object,
-    p: BrickPlan,
-    cam: CameraSpec,
-    view: object,
-    settings: RenderSettings,
-    retries: int,
+    client: object, p: BrickPlan, cam: CameraSpec, settings: RenderSettings, retries: int
 ) -> FrameFutures:
     """Submit the bricks of a frame and its compositing tree; nothing waits here."""
+    view = cam.build(settings.size, p.domain)  # for the view order
     run = uuid.uuid4().hex[:8]
     leaves = [
         client.submit(render_brick, p, i, cam, settings, retries=retries, key=f"brick-{i}-{run}")
@@ -267,13 +273,19 @@ def submit_frame(
 
 def _on_cluster(
     client: object,
-    p: BrickPlan,
-    cam: CameraSpec,
-    view: object,
+    source: str,
+    bricks: int,
+    ghost: int,
+    camera: CameraSpec,
     settings: RenderSettings,
     retries: int,
 ) -> tuple[np.ndarray, list[dict]]:
-    frame = submit_frame(client, p, cam, view, settings, retries)
+    # Planned on a worker: a plotfile needs only its headers, other formats are loaded
+    # there, never on the client.
+    p = client.submit(plan, source, bricks, ghost, settings.field, settings.max_level,
+                      pure=False).result()  # fmt: skip
+    cam = _framed(p, camera, settings)
+    frame = submit_frame(client, p, cam, settings, retries)
     try:
         return frame.image.result(), client.gather(frame.stats)
     except BaseException:

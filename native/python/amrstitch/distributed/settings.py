@@ -8,6 +8,8 @@ quality, so a series frame equals that command's final image for the same step.
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import json
 import math
 import os
@@ -16,21 +18,40 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-# The default view direction and framing margin of `python -m amrstitch render`.
-_VIEW_DIRECTION = (1.0, -1.4, 0.9)
-_MARGIN = 1.1
+
+def _default_density() -> float:
+    from ..defaults import DEFAULT_DENSITY
+
+    return float(DEFAULT_DENSITY)
+
+
+def _default_background() -> tuple[float, float, float]:
+    from ..cli import DEFAULT_BACKGROUND
+
+    return tuple(float(v) for v in DEFAULT_BACKGROUND)
 
 
 @dataclass(frozen=True)
 class RenderSettings:
-    """Everything but the camera: field, transfer function, quality, image size."""
+    """Everything but the camera: field, transfer function, quality, image size.
+
+    None / False mean what `python -m amrstitch render` takes from the data: the field,
+    the value range (median to 99.5th percentile) and the scale, here from the series'
+    first step, so that every frame shares them.
+    """
 
     field: str | int | None = None
     max_level: int | None = None
     size: tuple[int, int] = (640, 480)
-    range: tuple[float, float] | None = None  # None: the first step's value range
+    range: tuple[float, float] | None = None
     log: bool = False
-    density: float | None = None  # None: 4 / domain diagonal, as the render command
+    linear: bool = False
+    density: float = dataclasses.field(default_factory=_default_density)  # optical depth at alpha 1
+    colormap: str | None = None
+    contours: int = 0
+    background: tuple[float, float, float] | None = dataclasses.field(
+        default_factory=_default_background
+    )
     opacity: tuple[float, ...] = ()
     saturation: tuple[float, ...] = ()
     samples_per_cell: int = 4
@@ -43,35 +64,39 @@ class RenderSettings:
 
 @dataclass(frozen=True)
 class Domain:
-    """World bounds and value range of a step: all the client learns about the data."""
+    """What the client learns about a series from its first step (or headers): world
+    bounds, the field and its default range and scale."""
 
     lo: tuple[float, float, float]
     hi: tuple[float, float, float]
     value_range: tuple[float, float]
     num_levels: int = 1
     num_cells: int = 0
-
-    @property
-    def centre(self) -> np.ndarray:
-        return (np.asarray(self.lo) + np.asarray(self.hi)) / 2
-
-    @property
-    def radius(self) -> float:
-        return float(np.linalg.norm(np.asarray(self.hi) - np.asarray(self.lo)) / 2)
+    field: str | None = None
+    scale: str = "linear"
 
 
-def domain_of(h: object) -> Domain:
-    """The Domain of a loaded Hierarchy (world box of level 0's domain)."""
+def domain_of(h: object, auto: bool = True) -> Domain:
+    """The Domain of a loaded Hierarchy; with `auto`, the render command's default range
+    and scale (amrstitch.defaults.value_defaults), else the data's min and max."""
+    from .. import defaults
+
     lo, hi = (np.asarray(v, dtype=np.float64) for v in h.domain(0))
     dx, origin = np.asarray(h.dx(0)), np.asarray(h.origin)
     wlo, whi = origin + lo * dx, origin + (hi + 1) * dx
-    vmin, vmax = h.value_range
+    if auto:
+        d = defaults.value_defaults(h)
+        vr, scale = (float(d.vmin), float(d.vmax)), d.scale
+    else:
+        vr, scale = tuple(float(v) for v in h.value_range), "linear"
     return Domain(
         tuple(float(v) for v in wlo),
         tuple(float(v) for v in whi),
-        (float(vmin), float(vmax)),
+        vr,
         int(h.num_levels),
         int(h.num_cells),
+        h.field,
+        scale,
     )
 
 
@@ -94,16 +119,39 @@ class CameraSpec:
     world_to_camera: tuple[tuple[float, ...], ...] | None = None
     projection: tuple[tuple[float, ...], ...] | None = None
 
-    def framed(self, domain: Domain) -> CameraSpec:
-        """The same camera with eye and target filled in from the domain."""
-        if self.world_to_camera is not None:
+    def _args(self, size: Sequence[int]) -> argparse.Namespace:
+        return argparse.Namespace(
+            size=(int(size[0]), int(size[1])),
+            eye=None if self.eye is None else list(self.eye),
+            target=None if self.target is None else list(self.target),
+            up=list(self.up),
+            fov=self.fov,
+            ortho_scale=self.ortho_scale,
+        )
+
+    def framed(self, domain: Domain, size: Sequence[int]) -> CameraSpec:
+        """The same camera with eye and target filled in as the render command frames
+        the domain (amrstitch.cli.default_camera)."""
+        from .. import defaults
+
+        if self.world_to_camera is not None or (self.eye is not None and self.target is not None):
             return self
-        target = np.asarray(self.target) if self.target is not None else domain.centre
-        if self.eye is not None:
-            eye = np.asarray(self.eye, dtype=np.float64)
-        else:
-            d = np.asarray(_VIEW_DIRECTION) / np.linalg.norm(_VIEW_DIRECTION)
-            eye = target + d * _MARGIN * domain.radius / math.sin(math.radians(self.fov) / 2)
+        lo, hi = np.asarray(domain.lo), np.asarray(domain.hi)
+        args = self._args(size)
+        width, height = args.size
+        target = np.asarray(args.target, dtype=np.float64) if args.target else (lo + hi) / 2
+        eye = np.asarray(args.eye, dtype=np.float64) if args.eye else None
+        if eye is None:
+            corners = defaults.box_corners(lo, hi)
+            _, up, forward = defaults.look_axes(defaults.DEFAULT_DIRECTION, args.up)
+            if args.ortho_scale:
+                eye = target - forward * 2.0 * float(np.ptp(corners, axis=0).max())
+            else:
+                right = defaults.look_axes(defaults.DEFAULT_DIRECTION, args.up)[0]
+                ty = float(np.tan(np.radians(args.fov) / 2))
+                tx = ty * width / height
+                d = defaults.fit_distance(corners, target, right, up, forward, (-tx, tx), (-ty, ty))
+                eye = target - forward * d
         return CameraSpec(
             tuple(float(v) for v in eye),
             tuple(float(v) for v in target),
@@ -112,21 +160,22 @@ class CameraSpec:
             self.ortho_scale,
         )
 
-    def build(self, size: Sequence[int]):  # noqa: ANN201 (amrstitch.Camera)
-        """The native camera (call framed() first when eye or target is None)."""
+    def build(self, size: Sequence[int], domain: Domain | None = None):  # noqa: ANN201
+        """The native camera; what the spec leaves open frames `domain` exactly as
+        `python -m amrstitch render` does (the same function builds it)."""
         from .. import Camera
+        from ..cli import default_camera
 
         width, height = int(size[0]), int(size[1])
         if self.world_to_camera is not None:
             if self.projection is None:
                 raise ValueError("a camera with world_to_camera also needs projection")
             return Camera.from_matrices(self.world_to_camera, self.projection, width, height)
-        if self.eye is None or self.target is None:
-            raise ValueError("camera has no eye or target; frame it on the domain first")
-        eye, target, up = list(self.eye), list(self.target), list(self.up)
-        if self.ortho_scale:
-            return Camera.orthographic(eye, target, up, self.ortho_scale, width, height)
-        return Camera.look_at(eye, target, up, self.fov, width, height)
+        if domain is None:
+            if self.eye is None or self.target is None:
+                raise ValueError("camera has no eye or target and no domain to frame")
+            domain = Domain(self.target, self.target, (0.0, 1.0))
+        return default_camera(np.asarray(domain.lo), np.asarray(domain.hi), self._args(size))
 
 
 _CAMERA_KEYS = {"eye", "target", "up", "fov", "ortho_scale", "world_to_camera", "projection"}
@@ -187,23 +236,25 @@ class CameraPath:
     keyframes: tuple[tuple[int, CameraSpec], ...] = ()
     orbit_deg: float = 0.0
 
-    def at(self, index: int, count: int, domain: Domain) -> CameraSpec:
-        """The framed camera of step `index` of `count`."""
+    def at(self, index: int, count: int, domain: Domain, size: Sequence[int]) -> CameraSpec:
+        """The camera of step `index` of `count` (framed on `domain` where it has to be)."""
         if self.keyframes:
-            cam = _interpolate(self.keyframes, index, domain)
+            cam = _interpolate(self.keyframes, index, domain, size)
         elif len(self.cameras) == 1:
-            cam = self.cameras[0].framed(domain)
+            cam = self.cameras[0]
         else:
             if len(self.cameras) != count:
                 raise ValueError(f"camera path has {len(self.cameras)} cameras for {count} steps")
-            cam = self.cameras[index].framed(domain)
+            cam = self.cameras[index]
         if self.orbit_deg:
-            cam = _orbit(cam, self.orbit_deg * index / max(1, count - 1))
+            cam = _orbit(cam.framed(domain, size), self.orbit_deg * index / max(1, count - 1))
         return cam
 
 
-def _interpolate(keys: Sequence[tuple[int, CameraSpec]], index: int, domain: Domain) -> CameraSpec:
-    framed = [(s, c.framed(domain)) for s, c in keys]
+def _interpolate(
+    keys: Sequence[tuple[int, CameraSpec]], index: int, domain: Domain, size: Sequence[int]
+) -> CameraSpec:
+    framed = [(s, c.framed(domain, size)) for s, c in keys]
     if any(c.world_to_camera is not None for _, c in framed):
         raise ValueError("keyframes must be look-at cameras (eye/target/up/fov), not matrices")
     if index <= framed[0][0]:
@@ -278,15 +329,20 @@ def load_camera_path(path: str | os.PathLike) -> CameraPath:
 
 
 def transfer_function(settings: RenderSettings, domain: Domain):  # noqa: ANN201
-    """The native TransferFunction, as `python -m amrstitch render` builds it."""
-    from .. import TransferFunction
+    """The native TransferFunction, built as `python -m amrstitch render` builds it."""
+    from .. import TransferFunction, colormaps, defaults
     from ..cli import slab_opacity, stops_rgba
 
     vmin, vmax = settings.range if settings.range else domain.value_range
-    rgba = stops_rgba()
-    density = settings.density if settings.density else 4.0 / (2 * domain.radius)
-    rgba[:, 3] = slab_opacity(rgba[:, 3], density)
-    return TransferFunction(rgba, vmin, vmax, "log" if settings.log else "linear")
+    scale = "log" if settings.log else "linear" if settings.linear else domain.scale
+    if settings.colormap:
+        rgba = stops_rgba(colormaps.preset_stops(settings.colormap))
+    else:
+        rgba = stops_rgba()
+    if settings.contours:
+        rgba[:, 3] = colormaps.contour_alpha(np.linspace(0, 1, len(rgba)), settings.contours)
+    rgba[:, 3] = slab_opacity(rgba[:, 3], settings.density)
+    return TransferFunction(rgba, vmin, vmax, scale, defaults.domain_size(domain.lo, domain.hi))
 
 
 def level_weights(values: Sequence[float], num_levels: int) -> list[float]:
