@@ -18,8 +18,8 @@ class RenderSnapshot:
     path: str
     field: str | None
     max_level: int | None
-    view: np.ndarray
-    projection: np.ndarray
+    view: np.ndarray | None
+    projection: np.ndarray | None
     width: int
     height: int
     rgba: np.ndarray
@@ -51,11 +51,13 @@ def snapshot(
     camera_object: bpy.types.Object | None = None,
     frame: float | None = None,
     view_override: tuple | None = None,
+    with_camera: bool = True,
 ) -> RenderSnapshot:
     """Read the dataset's settings and the scene camera (call on the main thread, or on
     a render engine's thread with its depsgraph). The step is the one of `frame`
     (default: the scene's current frame). view_override: (world_to_view, projection,
-    width, height) instead of the scene camera (a 3D View's own view)."""
+    width, height) instead of the scene camera (a 3D View's own view). with_camera=False:
+    the transfer function and levels only (view and projection None)."""
     coll = coll or active_dataset(scene)
     if coll is None:
         raise ValueError("No AMR dataset in the scene (File > Import > AMR Hierarchy)")
@@ -68,7 +70,11 @@ def snapshot(
     depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
     root = s.root.evaluated_get(depsgraph) if s.root else None
     data_to_world = root.matrix_world.copy() if root else None
-    if view_override is not None:
+    view = projection = None
+    width = height = 0
+    if not with_camera:
+        pass
+    elif view_override is not None:
         world_to_view, proj, width, height = view_override
         view = world_to_view @ data_to_world if data_to_world else world_to_view
         view, projection = np.array(view, dtype=np.float64), np.array(proj, dtype=np.float64)
