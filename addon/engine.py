@@ -13,7 +13,7 @@ from collections.abc import Callable
 import bpy
 import numpy as np
 
-from . import dataset, render_job
+from . import dataset, look, render_job
 from .worker import RenderWorker
 
 ENGINE_ID = "AMR_STITCH"
@@ -83,6 +83,18 @@ def pass_stats(snap: render_job.RenderSnapshot, index: int, rendered: object, to
     )
 
 
+def finished_image(snap: render_job.RenderSnapshot, image: np.ndarray) -> np.ndarray | None:
+    """The complete image with the dataset's box overlay (depth-correct) and the legend
+    composited in, as the operator's final file has them; None when both are off."""
+    boxes, legend = snap.extra.get("boxes"), snap.extra.get("legend")
+    if boxes is None and not (legend and legend["composite"]):
+        return None
+    final = look.boxes_at_depth(boxes, snap, image) if boxes is not None else image
+    if legend and legend["composite"]:
+        final, _ = look.legend_outputs({**legend, "write": False}, final, "")
+    return final.astype(np.float32, copy=False)
+
+
 class AMRRenderEngine(bpy.types.RenderEngine):
     """Crack-free volume rendering of AMR datasets (Weber et al. 2001)."""
 
@@ -114,8 +126,12 @@ class AMRRenderEngine(bpy.types.RenderEngine):
         self.update_stats("", f"{snap.name}: loading and building the mesh")
         unchained: list[int | None] = []
 
+        last: list[object] = []
+
         def show(index: int, rendered: object) -> None:
-            combined.rect.foreach_set(np.ascontiguousarray(rendered.image[::-1]).ravel())
+            image = look.draw_boxes(snap.extra.get("boxes"), snap, rendered.image, rendered.levels)
+            last[:] = [rendered]
+            combined.rect.foreach_set(np.ascontiguousarray(image[::-1]).ravel())
             self.update_result(result)
             self.update_stats("", pass_stats(snap, index, rendered, worker.num_passes))
             mib = dataset.cache().used_bytes / (1 << 20)
@@ -130,6 +146,11 @@ class AMRRenderEngine(bpy.types.RenderEngine):
                 worker.wait()
         if worker.error is not None:
             self._fail(worker.error)
+        elif last and not worker.control.cancelled and not self.test_break():
+            final = finished_image(snap, last[0].image)
+            if final is not None:  # depth-correct boxes, the legend: as the files get them
+                combined.rect.foreach_set(np.ascontiguousarray(final[::-1]).ravel())
+                self.update_result(result)
         report = render_job.watertight_report(unchained)
         if report is not None:  # Check Watertight is on: say what it found
             self.report({report[0]}, report[1])

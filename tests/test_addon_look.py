@@ -199,3 +199,40 @@ def test_viewport_image_and_png_share_colour_management(presets):
     view_as_render, is_data, name, is_float = presets["image_cm"]
     assert not view_as_render and not is_data and is_float
     assert "linear" in name.lower()
+
+
+ENGINE_DECORATIONS = """
+import importlib, os
+ops_render = importlib.import_module(ADDON + ".addon.ops_render")
+scene = bpy.context.scene
+scene.render.resolution_x, scene.render.resolution_y, scene.render.resolution_percentage = (
+    160, 90, 100)
+bpy.ops.import_scene.amr_hierarchy(filepath=ARGS["path"], max_level=1)
+s = scene.amr.dataset.amr
+s.look.boxes_in_render = True
+s.look.legend_in_image = True
+s.look.transparent = True
+scene.render.film_transparent = True
+files = ops_render.render_to_files(scene, ARGS["tmp"] + "/op")
+RESULT["op"] = [f for f in files if f.endswith(".exr") and "_pass" not in os.path.basename(f)][0]
+scene.render.engine = "AMR_STITCH"
+st = scene.render.image_settings
+st.file_format, st.color_depth, st.color_mode = "OPEN_EXR", "32", "RGBA"
+scene.view_settings.view_transform = "Standard"
+scene.render.filepath = ARGS["tmp"] + "/engine.exr"
+bpy.ops.render.render(write_still=True)
+s.look.boxes_in_render = s.look.legend_in_image = False
+scene.render.filepath = ARGS["tmp"] + "/plain.exr"
+bpy.ops.render.render(write_still=True)
+"""
+
+
+def test_engine_final_image_carries_boxes_and_legend(tmp_path):
+    """F12 with the box overlay and the legend in the image gives the operator's final
+    file (same functions); with both off the engine's image is the plain render."""
+    r = run_in_blender(ENGINE_DECORATIONS, args={"path": str(FRAME3), "tmp": str(tmp_path)})
+    op, engine, plain = (
+        read(p) for p in (r["op"], tmp_path / "engine.exr", tmp_path / "plain.exr")
+    )
+    np.testing.assert_allclose(engine, op, rtol=0, atol=1e-6)
+    assert np.abs(engine - plain).max() > 0.1  # the lines and the bar are there

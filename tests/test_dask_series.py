@@ -300,3 +300,51 @@ def test_scheduler_address_connects_and_leaves_the_cluster_running(tmp_path, cli
     assert f"scheduler {address}" in err and "[2/2]" in err
     assert (tmp_path / "o" / "step0001_npz.exr").is_file()
     assert len(client.scheduler_info()["workers"]) == 2  # someone else's cluster: kept
+
+
+MAKE_BLEND = """
+import sys
+import bpy
+bpy.ops.wm.read_homefile(use_empty=True)
+scene = bpy.context.scene
+cam = bpy.data.objects.new("cam", bpy.data.cameras.new("cam"))
+scene.collection.objects.link(cam)
+scene.camera = cam
+scene.frame_start, scene.frame_end = 1, 2
+cam.rotation_euler = (1.1, 0.0, 0.6)
+for frame, loc in ((1, (4.0, -3.0, 2.5)), (2, (-3.0, -4.0, 2.0))):
+    cam.location = loc
+    cam.keyframe_insert("location", frame=frame)
+bpy.ops.wm.save_as_mainfile(filepath=sys.argv[1])
+"""
+
+READ_BLEND = """
+import json, sys
+import numpy as np
+from amrstitch.distributed import RenderSettings, load_camera_path, render_series
+path = load_camera_path(sys.argv[1], (40, 30))
+eyes = [np.linalg.inv(np.array(c.world_to_camera))[:3, 3].tolist() for c in path.cameras]
+settings = RenderSettings(size=(40, 30), range=(1.0, 3.5), samples_per_cell=1)
+res = render_series(sys.argv[2:], sys.argv[1] + "_out", path, settings, workers=0, on_step=None)
+print(json.dumps({"eyes": eyes, "files": [r["files"][0] for r in res]}))
+"""
+
+
+def test_camera_path_from_a_blend(tmp_path):
+    """The scene camera of a .blend, one per frame of its frame range (bpy on the client,
+    in a subprocess here so the test process keeps no Blender state)."""
+    blend = tmp_path / "cams.blend"
+    env = {k: v for k, v in os.environ.items() if not k.startswith("BLENDER_")}
+    subprocess.run([sys.executable, "-c", MAKE_BLEND, str(blend)], check=True, env=env,
+                   capture_output=True, timeout=120)  # fmt: skip
+    steps = series(tmp_path, 2)
+    out = subprocess.run([sys.executable, "-c", READ_BLEND, str(blend), *steps], env=env,
+                         capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    np.testing.assert_allclose(r["eyes"], [[4.0, -3.0, 2.5], [-3.0, -4.0, 2.0]], atol=1e-5)
+    a, b = (read_exr(f) for f in r["files"])
+    assert a[..., 3].max() > 0.05 and not np.array_equal(a, b)
+    three = CameraPath(cameras=(CameraSpec(), CameraSpec(), CameraSpec()))
+    with pytest.raises(ValueError, match="frame range"):
+        three.at(0, 2, Domain((0.0,) * 3, (1.0,) * 3, (0.0, 1.0)), SIZE)

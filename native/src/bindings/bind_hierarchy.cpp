@@ -61,7 +61,8 @@ std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::objec
                                        const std::vector<double>& ratios, const py::list& boxes,
                                        const py::object& domain, const std::string& source,
                                        const std::string& field,
-                                       const std::vector<std::string>& fields, double time) {
+                                       const std::vector<std::string>& fields, double time,
+                                       const py::object& frame_corner) {
     HierarchyInfo info;
     info.source = source;
     info.field = field;
@@ -75,6 +76,9 @@ std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::objec
     }
     HierarchyBuilder builder(three(origin, "origin"), three(dx0, "dx0"),
                              integer_ratios(ratios, source), domain0, info);
+    if (!frame_corner.is_none()) {
+        builder.set_frame_corner(index3(frame_corner, source + ": frame_corner"));
+    }
     std::vector<int> per_level;
     for (const py::handle& item : boxes) {
         if (!py::isinstance<py::sequence>(item) || py::len(item) != 4) {
@@ -177,11 +181,13 @@ NaN values mean "no data" (rendered transparent); infinities are rejected.
                     py::arg("ratios"), py::arg("boxes"), py::kw_only(),
                     py::arg("domain") = py::none(), py::arg("source") = "<arrays>",
                     py::arg("field") = "value", py::arg("fields") = std::vector<std::string>{},
-                    py::arg("time") = 0.0,
+                    py::arg("time") = 0.0, py::arg("frame_corner") = py::none(),
                     "Build from a list of (level, lo, hi, array); lo/hi are inclusive indices "
                     "of the level, array has shape (nx, ny, nz), x first. domain is the "
                     "physical domain (lo, hi) in level-0 indices (default: bounding box of "
-                    "level 0).")
+                    "level 0). frame_corner: the level-0 index whose low corner the mesh "
+                    "computes from (default: the domain's low corner); a part of a larger "
+                    "hierarchy given the whole one's corner renders bit for bit like it.")
         .def_property_readonly("num_levels", &Hierarchy::num_levels)
         .def_property_readonly("ratios",
                                [](const Hierarchy& h) {

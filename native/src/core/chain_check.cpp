@@ -9,11 +9,11 @@ bool inside_dual(const Hierarchy& h, int level, const Vec3& p) {
     const Vec3& dx = h.level(level).dx;
     Index3 i;
     for (int a = 0; a < 3; ++a) {
-        // Frame 0 is the domain's low corner (hierarchy.h): p / dx stays small and exact
-        // however large the domain's indices; its low index is added as an integer.
+        // Frame 0 is the low corner of index frame_lo (hierarchy.h): p / dx stays small
+        // and exact however large the domain's indices; frame_lo is added as an integer.
         const double q = p[a] / dx[a] - 0.5;
         if (!(std::fabs(q) < 1e18)) return false;
-        i[a] = h.level(level).domain.lo[a] + static_cast<int64_t>(std::floor(q));
+        i[a] = h.level(level).frame_lo[a] + static_cast<int64_t>(std::floor(q));
     }
     for (int c = 0; c < 8; ++c) {
         const Index3 j{i[0] + (c & 1), i[1] + ((c >> 1) & 1), i[2] + ((c >> 2) & 1)};

@@ -249,10 +249,18 @@ void HierarchyBuilder::make_frame() {
         for (int a = 0; a < 3; ++a) levels[l].dx[a] = a == 0 ? below[l] : below[l] * aspect[a];
     }
     // Exact (an integer below 2^52, check_lattice_range) for isotropic cells.
+    const Index3 corner = has_frame_corner_ ? frame_corner_ : levels[0].domain.lo;
     for (int a = 0; a < 3; ++a) {
-        const double lo = static_cast<double>(levels[0].domain.lo[a]);
+        const double lo = static_cast<double>(corner[a]);
         h_->origin_[a] = -lo * levels[0].dx[a];
         h_->world_corner_[a] = h_->world_origin_[a] + lo * dx0_[a];
+    }
+    Index3 lo = corner;
+    for (size_t l = 0; l < levels.size(); ++l) {
+        levels[l].frame_lo = lo;
+        if (l + 1 < levels.size()) {
+            for (int a = 0; a < 3; ++a) lo[a] *= ratios_[l];
+        }
     }
 }
 

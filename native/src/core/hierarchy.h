@@ -29,6 +29,7 @@ struct Level {
     Vec3 world_dx{1, 1, 1};       // cell size in world units
     int64_t ratio_to_finer = 0;   // 0 on the finest level
     IndexBox domain;              // the physical domain in this level's index space
+    Index3 frame_lo{0, 0, 0};     // the index whose low corner is frame position 0
     LevelIndex index;
 };
 
@@ -116,6 +117,14 @@ class HierarchyBuilder {
     // Reserve a box and return where to write its values (x fastest).
     double* add_box_uninitialised(int level, const IndexBox& box);
 
+    // Put frame position 0 at the low corner of level-0 cell `lo0` instead of the
+    // domain's: a part of a larger hierarchy (a brick) then computes in the same frame as
+    // the whole, bit for bit.
+    void set_frame_corner(const Index3& lo0) {
+        frame_corner_ = lo0;
+        has_frame_corner_ = true;
+    }
+
     std::shared_ptr<Hierarchy> finish();
 
   private:
@@ -127,6 +136,8 @@ class HierarchyBuilder {
     void check_lattice_range() const;
 
     std::unique_ptr<Hierarchy> h_;
+    Index3 frame_corner_{0, 0, 0};
+    bool has_frame_corner_ = false;
     std::vector<int64_t> ratios_;
     Vec3 dx0_{1, 1, 1};
 };

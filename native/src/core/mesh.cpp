@@ -469,13 +469,14 @@ bool far_outside(const Vec3& p) {
 }  // namespace
 
 void Mesh::lattice_position(int l, const Vec3& p, Index3& c, Vec3& t) const {
-    // Frame 0 is the domain's low corner, so p / dx - 0.5 is small and precise; the
-    // domain's (possibly huge) low index is added as an integer.
+    // Frame 0 is the low corner of index frame_lo (the domain's unless a brick set it),
+    // so p / dx - 0.5 is small and precise; that (possibly huge) index is added as an
+    // integer.
     const Level& lev = hierarchy_->level(l);
     for (int a = 0; a < 3; ++a) {
         const double x = p[a] / lev.dx[a] - 0.5;
         const double f = std::floor(x);
-        c[a] = lev.domain.lo[a] + static_cast<int64_t>(f);
+        c[a] = lev.frame_lo[a] + static_cast<int64_t>(f);
         t[a] = x - f;
     }
 }

@@ -74,6 +74,7 @@ def crop_hierarchy(h: Hierarchy, region: Brick) -> Hierarchy | None:
         list(h.ratios),
         items,
         domain=(region.lo, region.hi),
+        frame_corner=tuple(h.domain(0)[0]),  # the whole's frame: bit-identical geometry
         source=h.source,
         field=h.field,
         fields=list(h.fields),
@@ -222,6 +223,7 @@ def read_plotfile_region(
         dx0=layout.dx0,
         ratios=header.ratios,
         domain=(region.lo, region.hi),
+        frame_corner=tuple(layout.domain[0]),  # the whole's frame: bit-identical geometry
         source=source,
         field=header.fields[comp],
         fields=header.fields,

@@ -31,7 +31,11 @@ def add_series_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--field", default=None, help="field to render (default: the first)")
     s.add_argument("--max-level", type=int, default=None, help="finest level to load")
     s.add_argument("--size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
-    s.add_argument("--camera", help="camera JSON: one camera, a list per step, or keyframes")
+    s.add_argument(
+        "--camera",
+        help="camera JSON (one camera, a list per step, or keyframes) or a .blend (its scene "
+        "camera at each frame of its frame range, one per step; needs bpy)",
+    )
     s.add_argument("--eye", type=float, nargs=3, help="camera position (default: framed)")
     s.add_argument("--target", type=float, nargs=3, help="look-at point (default: centre)")
     s.add_argument("--up", type=float, nargs=3, default=(0.0, 0.0, 1.0))
@@ -76,7 +80,7 @@ def series_command(args: argparse.Namespace) -> int:
         if args.camera:
             if args.eye or args.target or args.ortho_scale:
                 raise ValueError("give --camera or --eye/--target/--ortho-scale, not both")
-            cameras = load_camera_path(args.camera)
+            cameras = load_camera_path(args.camera, tuple(args.size))
             cameras = CameraPath(cameras.cameras, cameras.keyframes, args.orbit)
         else:
             cam = CameraSpec(

@@ -244,7 +244,10 @@ class CameraPath:
             cam = self.cameras[0]
         else:
             if len(self.cameras) != count:
-                raise ValueError(f"camera path has {len(self.cameras)} cameras for {count} steps")
+                raise ValueError(
+                    f"camera path has {len(self.cameras)} cameras for {count} steps (a .blend "
+                    "gives one per frame of its frame range: make it as long as the series)"
+                )
             cam = self.cameras[index]
         if self.orbit_deg:
             cam = _orbit(cam.framed(domain, size), self.orbit_deg * index / max(1, count - 1))
@@ -294,9 +297,59 @@ def _orbit(cam: CameraSpec, degrees: float) -> CameraSpec:
     return CameraSpec(tuple(float(x) for x in eye), cam.target, cam.up, cam.fov, cam.ortho_scale)
 
 
-def load_camera_path(path: str | os.PathLike) -> CameraPath:
-    """Read a camera path from JSON: one camera object, a list with one camera per step,
-    or {"keyframes": [{"step": 0, "eye": ...}, ...]}."""
+def load_blend_cameras(path: str | os.PathLike, size: Sequence[int]) -> CameraPath:
+    """The scene camera of a .blend at every frame of its frame range, one per step
+    (step i at frame_start + i), as Blender's matrices for a `size` image.
+
+    Needs the ``bpy`` module (pip ``bpy``, or run inside Blender) on the client only; the
+    file is opened read-only and never saved. With the AMR add-on's dataset in the file,
+    the cameras are in the dataset's coordinates (its root object's transform applied),
+    as the add-on renders; without it, world coordinates are the data's.
+    """
+    try:
+        import bpy  # noqa: PLC0415
+    except ImportError:
+        raise ValueError(
+            f"{path}: a camera path from a .blend needs the bpy module (pip install bpy, "
+            "or run inside Blender), or give the cameras as JSON"
+        ) from None
+    if not os.path.isfile(path):
+        raise OSError(f"{path}: no such .blend file")
+    bpy.ops.wm.open_mainfile(filepath=str(path), load_ui=False)
+    scene = bpy.context.scene
+    if scene.camera is None or scene.camera.type != "CAMERA":
+        raise ValueError(f"{path}: scene {scene.name!r} has no camera")
+    root = None
+    settings = getattr(scene, "amr", None)
+    if settings is not None and getattr(settings, "dataset", None) is not None:
+        root = settings.dataset.amr.root
+    width, height = int(size[0]), int(size[1])
+    cams = []
+    for frame in range(scene.frame_start, scene.frame_end + 1):
+        scene.frame_set(frame)
+        depsgraph = bpy.context.evaluated_depsgraph_get()
+        cam = scene.camera.evaluated_get(depsgraph)
+        projection = cam.calc_matrix_camera(
+            depsgraph, x=width, y=height,
+            scale_x=scene.render.pixel_aspect_x, scale_y=scene.render.pixel_aspect_y,
+        )  # fmt: skip
+        view = cam.matrix_world.inverted()
+        if root is not None:
+            view = view @ root.evaluated_get(depsgraph).matrix_world
+        cams.append(
+            CameraSpec(
+                world_to_camera=tuple(tuple(float(x) for x in row) for row in view),
+                projection=tuple(tuple(float(x) for x in row) for row in projection),
+            )
+        )
+    return CameraPath(cameras=tuple(cams))
+
+
+def load_camera_path(path: str | os.PathLike, size: Sequence[int] = (640, 480)) -> CameraPath:
+    """Read a camera path: a .blend (load_blend_cameras), or JSON: one camera object, a
+    list with one camera per step, or {"keyframes": [{"step": 0, "eye": ...}, ...]}."""
+    if str(path).lower().endswith(".blend"):
+        return load_blend_cameras(path, size)
     try:
         with open(path) as f:
             data = json.load(f)

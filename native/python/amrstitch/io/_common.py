@@ -206,8 +206,11 @@ def build(
     field: str,
     fields: Sequence[str],
     time: float,
+    frame_corner: Sequence[int] | None = None,
 ) -> Hierarchy:
     """Validate and build the Hierarchy (the C++ core checks everything else).
+
+    frame_corner: see Hierarchy.from_arrays (a brick of a larger hierarchy).
 
     Numbers are range-checked here, so a corrupt header gives a HierarchyError naming
     the file, level and box rather than an OverflowError or a pybind11 cast error."""
@@ -236,6 +239,9 @@ def build(
         field=field,
         fields=list(fields),
         time=float(time),
+        frame_corner=None
+        if frame_corner is None
+        else _index3(source, "frame corner", frame_corner),
     )
 
 
