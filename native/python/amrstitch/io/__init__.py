@@ -76,6 +76,9 @@ def describe(path: str | os.PathLike) -> dict:
         info, grids = read_amrclaw_grids(path, comp=0, max_level=-1)
         nlev = max(g.level for g in grids)
         boxes = [sum(1 for g in grids if g.level == lev + 1) for lev in range(nlev)]
+        empty = [lev for lev in range(nlev) if boxes[lev] == 0]
+        if empty:  # as load() says it: a level without grids between levels with grids
+            raise fail(path, f"AMR level {empty[0] + 1} has no grids, but level {nlev} has some")
         dx = [next(g.dx[0] for g in grids if g.level == lev + 1) for lev in range(nlev)]
         return dict(
             format=kind,

@@ -120,6 +120,7 @@ def _read_members(path: Path) -> dict[str, np.ndarray]:
         OSError,
         zlib.error,
         NotImplementedError,
+        RuntimeError,  # zipfile: an encrypted member ("password required")
         SyntaxError,
         TokenError,
         KeyError,
