@@ -233,6 +233,25 @@ def test_exact_mapping_reproduces_a_linear_field(name, axis):
     assert diff <= tol, (name, axis, diff, tol)
 
 
+@pytest.mark.parametrize("name, axis", [("mixed_2_4", 0), ("lshape_r4", 1)])
+def test_riemann_sums_converge_at_second_order(name, axis):
+    # The paper's sums at few samples per cell: midpoint samples make the error fall 4x
+    # per doubling (O(ds^2)); samples placed off the midpoints in any kind of cell add
+    # an O(ds) term and the ratio drops towards 2. Linear field, analytic oracle (its
+    # own error is far below the renderer's at these sample counts).
+    h, (lo, hi), cam, tf = _axis_view(name, axis, size=24)
+    ref = oracle.render(oracle.analytic_scene(linear_field, lo, hi), cam, tf, step=0.002)
+    m = amrstitch.Mesh(h)
+    errs = [
+        np.abs(
+            amrstitch.render_image(m, cam, tf, samples_per_cell=n, mapping="exact").image
+            - ref.image
+        ).mean()
+        for n in (1, 2, 4)
+    ]
+    assert errs[0] / errs[1] > 3.2 and errs[1] / errs[2] > 3.2, errs
+
+
 # --- the shared real data ---------------------------------------------------------------
 
 FRAME3 = "amrclaw/euler_3d_radial_r22/fort.q0003"
