@@ -49,7 +49,9 @@ class Mutation:
 # nested 2-level layouts at ratios 2-4 gave none, nor do the test cases or shared data);
 # dropping the Newton clamp to [0, 1] (it only matters for points outside the cell,
 # i.e. in the slivers of today's triangle-split faces: an equivalent mutant once exact
-# faces land; it survived, max effect below the tests' resolution).
+# faces land; it survived, max effect below the tests' resolution); keeping a cut
+# segment's far end (t1 past the depth limit: the image is the same, since its T and E
+# come from the cut Riemann slabs; it survived as the equivalent mutant it is).
 MUTATIONS = [
     # --- the three bugs of issue 11 ---
     Mutation(
@@ -278,13 +280,6 @@ MUTATIONS = [
         "const double lo = a < r.cut0 ? r.cut0 : a, hi = b > r.cut1 ? r.cut1 : b;",
         "const double lo = a < r.cut0 ? r.cut0 : a, hi = b;",
         "depth: the Riemann slab a depth limit passes through is not cut",
-    ),
-    Mutation(
-        "depth_segment_uncut",
-        "segment_sink.cpp",
-        "t1 = std::min(t1, ray.cut1);",
-        "t1 = t1;",
-        "depth: a segment that passes the depth limit keeps its far end",
     ),
 ]
 
