@@ -7,9 +7,7 @@ from dataclasses import dataclass, field
 import bpy
 import numpy as np
 
-from amrstitch.cli import slab_opacity  # shared with the batch CLI
-
-from . import camera, dataset, transfer
+from . import auto_defaults, camera, dataset, look, series_steps
 
 
 @dataclass
@@ -34,6 +32,10 @@ class RenderSnapshot:
     samples_per_cell: int
     mapping: str
     check_watertight: bool = False
+    background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # premultiplied
+    frame: float = 0.0
+    step: int = 0
+    num_steps: int = 1
     extra: dict = field(default_factory=dict)
 
 
@@ -42,26 +44,45 @@ def active_dataset(scene: bpy.types.Scene) -> bpy.types.Collection | None:
     return coll if coll is not None and coll.amr.is_dataset else None
 
 
-def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -> RenderSnapshot:
-    """Read the dataset's settings and the scene camera (call on the main thread)."""
+def snapshot(
+    scene: bpy.types.Scene,
+    coll: bpy.types.Collection | None = None,
+    depsgraph: bpy.types.Depsgraph | None = None,
+    camera_object: bpy.types.Object | None = None,
+    frame: float | None = None,
+    view_override: tuple | None = None,
+) -> RenderSnapshot:
+    """Read the dataset's settings and the scene camera (call on the main thread, or on
+    a render engine's thread with its depsgraph). The step is the one of `frame`
+    (default: the scene's current frame). view_override: (world_to_view, projection,
+    width, height) instead of the scene camera (a 3D View's own view)."""
     coll = coll or active_dataset(scene)
     if coll is None:
         raise ValueError("No AMR dataset in the scene (File > Import > AMR Hierarchy)")
+    auto_defaults.ensure_defaults(scene, coll)  # range and scale from the data, once
     s = coll.amr
-    data_to_world = s.root.matrix_world.copy() if s.root else None
-    view, projection, width, height = camera.camera_matrices(scene, data_to_world)
-    # The ramp's alpha times density is extinction per world unit; the renderer wants
-    # the opacity of a slab one data unit thick.
-    data_unit = float(np.mean(data_to_world.to_scale())) if data_to_world else 1.0
-    rgba = transfer.sample_ramp(s.ramp.color_ramp) if s.ramp else transfer_default()
-    rgba[:, 3] = slab_opacity(rgba[:, 3], s.density * data_unit)
+    frame = float(scene.frame_current if frame is None else frame)
+    step = series_steps.step_index(coll, frame)
+    path = series_steps.resolve_step(coll, step)
+    depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
+    root = s.root.evaluated_get(depsgraph) if s.root else None
+    data_to_world = root.matrix_world.copy() if root else None
+    if view_override is not None:
+        world_to_view, proj, width, height = view_override
+        view = world_to_view @ data_to_world if data_to_world else world_to_view
+        view, projection = np.array(view, dtype=np.float64), np.array(proj, dtype=np.float64)
+    else:
+        view, projection, width, height = camera.camera_matrices(
+            scene, data_to_world, depsgraph, camera_object
+        )
+    rgba = look.transfer_rgba(coll)  # density is relative to the domain: no world scale
     if not s.value_min < s.value_max:
         raise ValueError("The value range needs Min below Max")
     if s.value_scale == "LOG" and (s.value_min <= 0.0 or s.value_max <= 0.0):
         raise ValueError("Log scale needs a positive value range")
     return RenderSnapshot(
         name=coll.name,
-        path=coll["amr_path"],
+        path=path,
         field=s.field or None,
         max_level=None if s.max_level < 0 else s.max_level,
         view=view,
@@ -78,6 +99,15 @@ def snapshot(scene: bpy.types.Scene, coll: bpy.types.Collection | None = None) -
         samples_per_cell=s.samples_per_cell,
         mapping=s.mapping.lower(),
         check_watertight=s.check_watertight,
+        frame=frame,
+        step=step,
+        num_steps=len(series_steps.step_paths(coll)),
+        extra={
+            "png_background": look.png_background(coll),
+            "tf_unit": look.transfer_unit(coll),
+            "legend": look.legend_request(coll),
+            "boxes": look.boxes_request(coll),
+        },
     )
 
 
@@ -92,7 +122,8 @@ def passes(snap: RenderSnapshot, control: object) -> Iterator[object]:
 
     mesh = dataset.mesh(snap.path, snap.field, snap.max_level)
     cam = amrstitch.Camera.from_matrices(snap.view, snap.projection, snap.width, snap.height)
-    tf = amrstitch.TransferFunction(snap.rgba, snap.vmin, snap.vmax, snap.value_scale)
+    unit = snap.extra.get("tf_unit", 1.0)  # the slab thickness the table's alpha is for
+    tf = amrstitch.TransferFunction(snap.rgba, snap.vmin, snap.vmax, snap.value_scale, unit)
     num_levels = dataset.hierarchy(snap.path, snap.field, snap.max_level).num_levels
     yield from amrstitch.render(
         mesh,
@@ -105,6 +136,7 @@ def passes(snap: RenderSnapshot, control: object) -> Iterator[object]:
         mapping=snap.mapping,
         control=control,
         check_watertight=snap.check_watertight,
+        background=snap.background,
     )
 
 
