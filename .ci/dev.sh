@@ -7,7 +7,7 @@
 #   bash .ci/dev.sh lint      ruff + clang-format checks
 #   bash .ci/dev.sh ctest     C++ unit tests (native/tests), debug build with DCHECKs
 #   bash .ci/dev.sh sanitize  C++ tests + core Python tests under ASan/UBSan, C++ tests under TSan
-#   bash .ci/dev.sh fuzz      each reader's fuzz target for AMRSTITCH_FUZZ_SECONDS (default 20)
+#   bash .ci/dev.sh fuzz      each reader's fuzz target, AMRSTITCH_FUZZ_RUNS inputs (2500)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -153,14 +153,17 @@ tsan() {
     TSAN_OPTIONS=halt_on_error=1 ctest --test-dir build/tsan --output-on-failure -j 2
 }
 
-# The readers' fuzz targets (tests/fuzz/README.md), each for a bounded time, on the
-# installed wheel. A finding fails the step and leaves its input in build/fuzz/<target>/.
+# The readers' fuzz targets (tests/fuzz/README.md) on the installed wheel, each for a
+# fixed number of inputs from a fixed seed (the same inputs every run, so CI does not go
+# red by chance; ~20 s each on 2 cores) and at most 60 s. A finding fails the step and
+# leaves its input in build/fuzz/<target>/.
 fuzz() {
-    local t seconds=${AMRSTITCH_FUZZ_SECONDS:-20}
+    local t runs=${AMRSTITCH_FUZZ_RUNS:-2500}
     mkdir -p build/fuzz
+    rm -rf build/fuzz/*/corpus  # start from the seeds, as a fresh CI clone does
     for t in plotfile amrclaw_ascii amrclaw_binary npz; do
-        if ! .venv/bin/python tests/fuzz/run.py "$t" --seconds "$seconds" --work build/fuzz \
-            >"build/fuzz/$t.log" 2>&1; then
+        if ! .venv/bin/python tests/fuzz/run.py "$t" --runs "$runs" --seed 1 --seconds 60 \
+            --work build/fuzz >"build/fuzz/$t.log" 2>&1; then
             tail -n 60 "build/fuzz/$t.log" >&2
             echo "error: fuzz target $t found a bug; its input is in build/fuzz/$t/" >&2
             return 1

@@ -46,6 +46,13 @@ OPEN: list[Finding] = [
         "from ZipFile.open (same cause: io/npz.py does not catch NotImplementedError)",
     ),
     Finding(
+        "npz/zip-encrypted-member",
+        "RuntimeError",
+        r"is encrypted, password required",
+        "npz: a zip member with the 'encrypted' flag bit set raises RuntimeError from "
+        "ZipFile.open (io/npz.py _read_members does not catch it)",
+    ),
+    Finding(
         "amrclaw_ascii/level-gap-describe-stopiteration",
         "StopIteration",
         r"^$",

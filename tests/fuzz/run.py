@@ -1,7 +1,7 @@
 """Run one reader's fuzz target under atheris (libFuzzer) for a bounded time.
 
-    python tests/fuzz/run.py TARGET [--seconds 25] [--timeout 10] [--rss-mb 3072]
-                             [--work build/fuzz] [libFuzzer flags...]
+    python tests/fuzz/run.py TARGET [--seconds 25] [--runs N] [--seed S] [--timeout 10]
+                             [--rss-mb 3072] [--work build/fuzz] [libFuzzer flags...]
 
 TARGET is one of targets.make_targets(): plotfile, amrclaw_ascii, amrclaw_binary, npz.
 The seeds are every file of every base (written to WORK/TARGET/seeds) plus the
@@ -35,7 +35,9 @@ from targets import CORPUS, make_targets  # noqa: E402
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("target")
-    ap.add_argument("--seconds", type=int, default=25)
+    ap.add_argument("--seconds", type=int, default=25, help="time limit")
+    ap.add_argument("--runs", type=int, default=-1, help="input count limit (-1: none)")
+    ap.add_argument("--seed", type=int, default=0, help="libFuzzer seed (0: random)")
     ap.add_argument("--timeout", type=int, default=10)
     ap.add_argument("--rss-mb", type=int, default=3072)
     ap.add_argument("--work", type=Path, default=Path("build/fuzz"))
@@ -74,6 +76,8 @@ def main() -> None:
     argv = [
         sys.argv[0],
         f"-max_total_time={args.seconds}",
+        f"-runs={args.runs}",
+        f"-seed={args.seed}",
         f"-timeout={args.timeout}",
         f"-rss_limit_mb={args.rss_mb}",
         f"-artifact_prefix={work}/",
