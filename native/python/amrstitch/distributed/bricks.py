@@ -214,6 +214,11 @@ def render_bricked(
 
     if client is not None:
         return _on_cluster(client, source, bricks, ghost, camera, settings, retries)
+    if scheduler is None and settings.threads == 0:
+        # Share this machine's cores between the local workers' native thread pools.
+        n = workers if workers else max(1, (os.cpu_count() or 2) // 2)
+        threads = max(1, (os.cpu_count() or 1) // n)
+        settings = RenderSettings(**{**settings.to_dict(), "threads": threads})
     with dask_client(scheduler, workers, timeout=timeout) as c:
         return _on_cluster(c, source, bricks, ghost, camera, settings, retries)
 
