@@ -30,36 +30,8 @@ class Finding:
 
 
 OPEN: list[Finding] = [
-    Finding(
-        "npz/zip-version-not-implemented",
-        "NotImplementedError",
-        r"zip file version",
-        "npz: a zip member whose 'version needed to extract' zipfile does not support "
-        "raises NotImplementedError from zipfile.ZipFile (io/npz.py _read_members does "
-        "not catch it)",
-    ),
-    Finding(
-        "npz/zip-compression-not-implemented",
-        "NotImplementedError",
-        r"compression method is not supported",
-        "npz: a zip member with an unknown compression method raises NotImplementedError "
-        "from ZipFile.open (same cause: io/npz.py does not catch NotImplementedError)",
-    ),
-    Finding(
-        "npz/zip-encrypted-member",
-        "RuntimeError",
-        r"is encrypted, password required",
-        "npz: a zip member with the 'encrypted' flag bit set raises RuntimeError from "
-        "ZipFile.open (io/npz.py _read_members does not catch it)",
-    ),
-    Finding(
-        "amrclaw_ascii/level-gap-describe-stopiteration",
-        "StopIteration",
-        r"^$",
-        "amrclaw: describe() of a frame with grids on AMR levels 1 and 3 but none on 2 "
-        "raises a bare StopIteration (io/__init__.py describe: next() over the grids of "
-        "the missing level); load() of the same frame gives a clear HierarchyError",
-    ),
+    # None open: the reader bugs found so far are fixed; their reproducers in corpus/ are
+    # plain regression tests now.
 ]
 
 
