@@ -113,8 +113,11 @@ pybind11_dir() { .venv/bin/python -c 'import pybind11; print(pybind11.get_cmake_
 # not instrumented, so libasan is preloaded and leak checking is off for it. ASan makes
 # them ~4.5x slower; to keep CI short, the line-continuity test (half of their time,
 # Mesh.sample in loops) runs on two of its seven layouts here.
+# The address-space-limit test cannot run under ASan (its shadow memory needs far more
+# address space than the limit allows); it runs in the plain pytest step.
 ASAN_DESELECT="not (test_no_jump_along_lines_through_level_boundaries and \
-(deep or mixed_2_4 or lshape_r3 or lshape_r4 or touching))"
+(deep or mixed_2_4 or lshape_r3 or lshape_r4 or touching)) and \
+not test_threads_that_cannot_start_fall_back_to_fewer"
 asan() {
     cmake_tests asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-g -O1" \
         -DAMRSTITCH_SANITIZE="address;undefined" -DPython_EXECUTABLE="$ROOT/.venv/bin/python" \

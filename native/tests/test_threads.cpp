@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <memory>
 #include <stdexcept>
@@ -74,9 +75,12 @@ TEST(Threads, ParallelForRethrowsTheFirstError) {
                               [&](size_t i, int) {
                                   ran.fetch_add(1);
                                   if (i == 10) throw std::runtime_error("item 10");
+                                  // Items take long against the throw's unwinding, so the
+                                  // check does not depend on how threads are scheduled.
+                                  std::this_thread::sleep_for(std::chrono::milliseconds(2));
                               }),
                  std::runtime_error);
-    EXPECT_LT(ran.load(), 1000);  // the others stop taking new items
+    EXPECT_LT(ran.load(), 100);  // the others stop taking new items
 }
 
 TEST(Threads, RenderWithFourThreadsEqualsOneThread) {
@@ -133,10 +137,11 @@ TEST(Threads, CancelFromAnotherThreadStopsThePass) {
 TEST(Threads, ConcurrentFirstSampleOfTheMesh) {
     const auto h = two_levels();
     const Mesh serial_mesh(h, -1), shared_mesh(h, -1);
-    std::vector<Vec3> points;
+    std::vector<Vec3> points;  // world points, in the mesh frame (Hierarchy::to_frame)
     for (int i = 0; i < 400; ++i) {
-        points.push_back({0.6 + 6.8 * ((i * 37) % 101) / 101.0, 0.6 + 6.8 * ((i * 53) % 97) / 97.0,
-                          0.6 + 6.8 * ((i * 71) % 89) / 89.0});
+        points.push_back(
+            h->to_frame({0.6 + 6.8 * ((i * 37) % 101) / 101.0, 0.6 + 6.8 * ((i * 53) % 97) / 97.0,
+                         0.6 + 6.8 * ((i * 71) % 89) / 89.0}));
     }
     std::vector<double> want(points.size());
     for (size_t i = 0; i < points.size(); ++i) want[i] = serial_mesh.sample(points[i]);

@@ -132,10 +132,11 @@ std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::objec
             return true;
         };
         if (!aligned()) {
-            arr = py::array_t < double,
-            py::array::c_style |
-                py::array::forcecast >
-                    ::ensure(py::module_::import("numpy").attr("ascontiguousarray")(arr));
+            // np.array copies into fresh (aligned) memory; ascontiguousarray would keep a
+            // contiguous but misaligned view as it is.
+            py::object copy = py::module_::import("numpy").attr("array")(
+                arr, py::arg("dtype") = "float64", py::arg("order") = "C");
+            arr = py::array_t < double, py::array::c_style | py::array::forcecast > ::ensure(copy);
         }
         const Index3 strides{arr.strides(0) / static_cast<py::ssize_t>(sizeof(double)),
                              arr.strides(1) / static_cast<py::ssize_t>(sizeof(double)),

@@ -49,13 +49,12 @@ HierarchyBuilder::HierarchyBuilder(const Vec3& origin, const Vec3& dx0,
             throw HierarchyError(s.str());
         }
     }
-    if (!domain0.empty()) {
-        for (int a = 0; a < 3; ++a) {
-            if (domain0.lo[a] < -kMaxIndex || domain0.lo[a] > kMaxIndex ||
-                domain0.hi[a] < -kMaxIndex || domain0.hi[a] > kMaxIndex) {
-                throw HierarchyError(h_->info_.source + ": domain " + to_string(domain0) +
-                                     " has indices beyond +-2^60");
-            }
+    // Corners first: even empty() computes extents, which overflow beyond +-2^62.
+    for (int a = 0; a < 3; ++a) {
+        if (domain0.lo[a] < -kMaxIndex || domain0.lo[a] > kMaxIndex || domain0.hi[a] < -kMaxIndex ||
+            domain0.hi[a] > kMaxIndex) {
+            throw HierarchyError(h_->info_.source + ": domain " + to_string(domain0) +
+                                 " has indices beyond +-2^60");
         }
     }
     Level l0;
