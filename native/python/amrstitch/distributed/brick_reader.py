@@ -22,14 +22,12 @@ import numpy as np
 
 from .._core import Hierarchy
 from ..io import detect_format, load
-from ..io._common import box_str, build, choose_field, fail, file_size, where
+from ..io._common import build, choose_field, fail, file_size, where
 from ..io.plotfile import (
-    _FAB,
-    _FAB_LINE_MAX,
     PlotfileHeader,
     PlotfileLevel,
     _check_geometry,
-    _fab_dtype,
+    read_fab_header,
     read_header,
 )
 from .kdtree import Brick, Layout
@@ -140,26 +138,10 @@ class _PartReader:
         at = where(source, lev.level, b, blo, bhi)
         path = lev.cell_h.parent / lev.files[b]
         f, size = self._open(path, at)
-        offset = lev.offsets[b]
-        if offset >= size:
-            raise fail(at, f"offset {offset} is beyond the end of {path.name} ({size} bytes)")
-        f.seek(offset)
-        head = f.read(min(_FAB_LINE_MAX, size - offset))
-        nl = head.find(b"\n")
-        m = _FAB.match(head[:nl].rstrip(b"\r")) if nl >= 0 else None
-        if m is None:
-            raise fail(at, f"no FAB header at offset {offset} of {path.name}: {head[:40]!r}")
-        dtype = _fab_dtype(f"{at}: {path.name}", m)
-        g = [int(x) for x in m.groups()[4:]]
-        flo, fhi, ncomp = np.array(g[0:3]), np.array(g[3:6]), g[9]
-        if any(g[6:9]):
-            raise fail(at, f"FAB in {path.name} is not cell-centred")
-        if ncomp != lev.ncomp:
-            raise fail(at, f"FAB in {path.name} has {ncomp} components, Cell_H says {lev.ncomp}")
-        if np.any(flo > blo) or np.any(fhi < bhi):
-            raise fail(at, f"FAB box {box_str(flo, fhi)} in {path.name} does not hold the box")
+        dtype, flo, fhi, ncomp, start = read_fab_header(
+            f, size, lev.offsets[b], lev.ncomp, blo, bhi, at, path
+        )
         nx, ny, nz = (int(v) for v in fhi - flo + 1)
-        start = offset + nl + 1
         need = start + ncomp * nx * ny * nz * dtype.itemsize
         if need > size:
             raise fail(

@@ -31,6 +31,7 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
@@ -325,6 +326,40 @@ def _fab_dtype(src: str, m: re.Match) -> np.dtype:
     raise fail(src, f"byte order {order} is neither little- nor big-endian")
 
 
+def read_fab_header(
+    f: BinaryIO,
+    size: int,
+    offset: int,
+    ncomp_expected: int,
+    lo: Sequence[int],
+    hi: Sequence[int],
+    at: str,
+    path: Path,
+) -> tuple[np.dtype, np.ndarray, np.ndarray, int, int]:
+    """Parse and check the FAB header at `offset` of the open data file `f` (`size`
+    bytes) for box lo..hi: (dtype, FAB lo, FAB hi, components, offset of its data)."""
+    if offset >= size:
+        raise fail(at, f"offset {offset} is beyond the end of {path.name} ({size} bytes)")
+    f.seek(offset)
+    head = f.read(min(_FAB_LINE_MAX, size - offset))
+    nl = head.find(b"\n")
+    m = _FAB.match(head[:nl].rstrip(b"\r")) if nl >= 0 else None
+    if m is None:
+        raise fail(at, f"no FAB header at offset {offset} of {path.name}: {head[:40]!r}")
+    dtype = _fab_dtype(f"{at}: {path.name}", m)
+    g = [int(x) for x in m.groups()[4:]]
+    flo, fhi, ncomp = np.array(g[0:3]), np.array(g[3:6]), g[9]
+    if any(g[6:9]):
+        raise fail(at, f"FAB in {path.name} is not cell-centred")
+    if ncomp != ncomp_expected:
+        raise fail(at, f"FAB in {path.name} has {ncomp} components, Cell_H says {ncomp_expected}")
+    if any(abs(v) > MAX_INDEX for v in g[:6]):
+        raise fail(at, f"FAB box in {path.name} has indices beyond 2^60")
+    if np.any(flo > np.asarray(lo)) or np.any(fhi < np.asarray(hi)):
+        raise fail(at, f"FAB box {box_str(flo, fhi)} in {path.name} does not hold the box")
+    return dtype, flo, fhi, ncomp, offset + nl + 1
+
+
 class _FabReader:
     """Reads one field of one box; keeps data files open while a level is read."""
 
@@ -365,31 +400,11 @@ class _FabReader:
             raise fail(at, f"data file {path} does not exist")
         f, size = self._open(path)
         offset = lev.offsets[b]
-        if offset >= size:
-            raise fail(at, f"offset {offset} is beyond the end of {path.name} ({size} bytes)")
-        f.seek(offset)
-        head = f.read(min(_FAB_LINE_MAX, size - offset))
-        nl = head.find(b"\n")
-        m = _FAB.match(head[:nl].rstrip(b"\r")) if nl >= 0 else None
-        if m is None:
-            raise fail(at, f"no FAB header at offset {offset} of {path.name}: {head[:40]!r}")
-        dtype = _fab_dtype(f"{at}: {path.name}", m)
-        g = [int(x) for x in m.groups()[4:]]
-        flo, fhi, ncomp = np.array(g[0:3]), np.array(g[3:6]), g[9]
-        if any(g[6:9]):
-            raise fail(at, f"FAB in {path.name} is not cell-centred")
-        if ncomp != lev.ncomp:
-            raise fail(at, f"FAB in {path.name} has {ncomp} components, Cell_H says {lev.ncomp}")
-        if any(abs(v) > MAX_INDEX for v in g[:6]):
-            raise fail(at, f"FAB box in {path.name} has indices beyond 2^60")
-        if np.any(flo > lo) or np.any(fhi < hi):
-            raise fail(
-                at,
-                f"FAB box {box_str(flo, fhi)} in {path.name} does not hold the box",
-            )
+        dtype, flo, fhi, ncomp, start = read_fab_header(
+            f, size, offset, lev.ncomp, lo, hi, at, path
+        )
         shape = tuple(int(v) for v in fhi - flo + 1)
         ncells = shape[0] * shape[1] * shape[2]
-        start = offset + nl + 1
         need = start + ncomp * ncells * dtype.itemsize
         if need > size:
             raise fail(
