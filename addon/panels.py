@@ -125,6 +125,8 @@ class VIEW3D_PT_amr_render(_AMRPanel, bpy.types.Panel):
             row.prop(look, "box_line_width")
             row.prop(look, "box_opacity")
         layout.operator("amr.render", icon="RENDER_STILL")
+        layout.operator("amr.render_over_scene", icon="SCENE")
+        layout.operator("amr.to_volume", icon="VOLUME_DATA")
 
 
 _CLASSES = (

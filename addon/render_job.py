@@ -18,8 +18,8 @@ class RenderSnapshot:
     path: str
     field: str | None
     max_level: int | None
-    view: np.ndarray
-    projection: np.ndarray
+    view: np.ndarray | None
+    projection: np.ndarray | None
     width: int
     height: int
     rgba: np.ndarray
@@ -51,15 +51,18 @@ def snapshot(
     camera_object: bpy.types.Object | None = None,
     frame: float | None = None,
     view_override: tuple | None = None,
+    with_camera: bool = True,
 ) -> RenderSnapshot:
     """Read the dataset's settings and the scene camera (call on the main thread, or on
     a render engine's thread with its depsgraph). The step is the one of `frame`
     (default: the scene's current frame). view_override: (world_to_view, projection,
-    width, height) instead of the scene camera (a 3D View's own view)."""
+    width, height) instead of the scene camera (a 3D View's own view). with_camera=False:
+    the transfer function and levels only (view and projection None)."""
     coll = coll or active_dataset(scene)
     if coll is None:
         raise ValueError("No AMR dataset in the scene (File > Import > AMR Hierarchy)")
-    auto_defaults.ensure_defaults(scene, coll)  # range and scale from the data, once
+    # Range and scale from the data, once (stored when the context allows writing).
+    vmin, vmax, value_scale = auto_defaults.ensure_defaults(scene, coll)
     s = coll.amr
     frame = float(scene.frame_current if frame is None else frame)
     step = series_steps.step_index(coll, frame)
@@ -67,7 +70,11 @@ def snapshot(
     depsgraph = depsgraph or bpy.context.evaluated_depsgraph_get()
     root = s.root.evaluated_get(depsgraph) if s.root else None
     data_to_world = root.matrix_world.copy() if root else None
-    if view_override is not None:
+    view = projection = None
+    width = height = 0
+    if not with_camera:
+        pass
+    elif view_override is not None:
         world_to_view, proj, width, height = view_override
         view = world_to_view @ data_to_world if data_to_world else world_to_view
         view, projection = np.array(view, dtype=np.float64), np.array(proj, dtype=np.float64)
@@ -76,9 +83,9 @@ def snapshot(
             scene, data_to_world, depsgraph, camera_object
         )
     rgba = look.transfer_rgba(coll)  # density is relative to the domain: no world scale
-    if not s.value_min < s.value_max:
+    if not vmin < vmax:
         raise ValueError("The value range needs Min below Max")
-    if s.value_scale == "LOG" and (s.value_min <= 0.0 or s.value_max <= 0.0):
+    if value_scale == "LOG" and (vmin <= 0.0 or vmax <= 0.0):
         raise ValueError("Log scale needs a positive value range")
     return RenderSnapshot(
         name=coll.name,
@@ -90,9 +97,9 @@ def snapshot(
         width=width,
         height=height,
         rgba=rgba,
-        vmin=s.value_min,
-        vmax=s.value_max,
-        value_scale=s.value_scale.lower(),
+        vmin=vmin,
+        vmax=vmax,
+        value_scale=value_scale.lower(),
         level_opacity=[lv.opacity for lv in s.levels],
         level_saturation=[lv.saturation for lv in s.levels],
         order=s.order.lower().replace("_", "-"),
@@ -116,8 +123,11 @@ def transfer_default() -> np.ndarray:
     return np.stack([pos, pos, pos, pos], axis=1)
 
 
-def passes(snap: RenderSnapshot, control: object) -> Iterator[object]:
-    """Load (cached), build the mesh (cached) and yield the renderer's passes."""
+def passes(snap: RenderSnapshot, control: object, **limits: object) -> Iterator[object]:
+    """Load (cached), build the mesh (cached) and yield the renderer's passes.
+
+    limits: more amrstitch.render arguments (depth=..., progressive=False), e.g. for
+    the depth-correct box overlay."""
     import amrstitch
 
     mesh = dataset.mesh(snap.path, snap.field, snap.max_level)
@@ -137,6 +147,7 @@ def passes(snap: RenderSnapshot, control: object) -> Iterator[object]:
         control=control,
         check_watertight=snap.check_watertight,
         background=snap.background,
+        **limits,
     )
 
 

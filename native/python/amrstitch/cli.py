@@ -213,6 +213,9 @@ def _parser() -> argparse.ArgumentParser:
         help="also project transparent cells and count pixels whose ray segments do not "
         "chain (exit status 3 if any); the images are the same",
     )  # fmt: skip
+    from .distributed.command import add_series_parser  # needs no Dask until it runs
+
+    add_series_parser(sub)
     return p
 
 
@@ -298,19 +301,19 @@ def render_command(args: argparse.Namespace) -> int:
     print(f"amrstitch: field {h.field}, range {vmin:.6g} .. {vmax:.6g} ({scale})")
     last = None
     cracked = False
+    mesh = amrstitch.Mesh(h)
+    settings = dict(
+        level_opacity=opacity,
+        level_saturation=saturation,
+        order=args.order,
+        samples_per_cell=args.samples_per_cell,
+        mapping=args.mapping,
+    )
+    full = None
     for index, rendered in enumerate(
-        amrstitch.render(
-            amrstitch.Mesh(h),
-            cam,
-            tf,
-            level_opacity=opacity,
-            level_saturation=saturation,
-            order=args.order,
-            samples_per_cell=args.samples_per_cell,
-            mapping=args.mapping,
-            check_watertight=args.check_watertight,
-        )
+        amrstitch.render(mesh, cam, tf, check_watertight=args.check_watertight, **settings)
     ):
+        full = rendered.image
         image = rendered.image
         if args.boxes:
             from . import overlay
@@ -327,6 +330,13 @@ def render_command(args: argparse.Namespace) -> int:
         last = image
     if last is not None:
         final = last
+        if args.boxes:  # the complete image: lines dimmed by the volume in front of them
+            from . import overlay
+
+            edges = [(lev, overlay.box_edges(h, lev)) for lev in range(n)]
+            layer, depth = overlay.line_layer(full.shape[:2], cam, edges, args.boxes, 0.8)
+            front = amrstitch.render_image(mesh, cam, tf, depth=depth, **settings).image
+            final = overlay.composite_at_depth(full, front, layer)
         if args.legend or args.legend_in_image:
             from . import legend
 
@@ -354,6 +364,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "render":
             return render_command(args)
+        if args.command == "render-series":
+            from .distributed.command import series_command
+
+            return series_command(args)
     except (ValueError, OSError) as exc:  # HierarchyError is a ValueError
         print(f"amrstitch: error: {exc}", file=sys.stderr)
         return 1

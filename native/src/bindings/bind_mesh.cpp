@@ -16,24 +16,32 @@ namespace {
 
 using PointArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
+size_t checked_points(const PointArray& pts) {
+    if (pts.ndim() != 2 || pts.shape(1) != 3) throw py::value_error("points must be (N, 3)");
+    return static_cast<size_t>(pts.shape(0));
+}
+
+// fn(i, point) for every row i of an (N, 3) array, in parallel, without the GIL.
+template <typename Fn>
+void for_points(const PointArray& pts, Fn fn) {
+    const size_t n = checked_points(pts);
+    const double* in = pts.data();
+    py::gil_scoped_release release;
+    // Chunks of points, so the work per scheduled item outweighs the scheduling.
+    constexpr size_t kChunk = 512;
+    parallel_for((n + kChunk - 1) / kChunk, 0, [&](size_t chunk, int) {
+        for (size_t i = chunk * kChunk; i < std::min(n, (chunk + 1) * kChunk); ++i) {
+            fn(i, Vec3{in[3 * i], in[3 * i + 1], in[3 * i + 2]});
+        }
+    });
+}
+
 // fn(point) for every row of an (N, 3) array, in parallel, without the GIL.
 template <typename T, typename Fn>
 py::array_t<T> map_points(const PointArray& pts, Fn fn) {
-    if (pts.ndim() != 2 || pts.shape(1) != 3) throw py::value_error("points must be (N, 3)");
-    const size_t n = static_cast<size_t>(pts.shape(0));
-    py::array_t<T> out(static_cast<py::ssize_t>(n));
-    const double* in = pts.data();
+    py::array_t<T> out(static_cast<py::ssize_t>(checked_points(pts)));
     T* o = out.mutable_data();
-    {
-        py::gil_scoped_release release;
-        // Chunks of points, so the work per scheduled item outweighs the scheduling.
-        constexpr size_t kChunk = 512;
-        parallel_for((n + kChunk - 1) / kChunk, 0, [&](size_t chunk, int) {
-            for (size_t i = chunk * kChunk; i < std::min(n, (chunk + 1) * kChunk); ++i) {
-                o[i] = fn({in[3 * i], in[3 * i + 1], in[3 * i + 2]});
-            }
-        });
-    }
+    for_points(pts, [&](size_t i, const Vec3& p) { o[i] = fn(p); });
     return out;
 }
 
@@ -47,6 +55,9 @@ Regular dual cells are kept implicit per box; stitch and border cells are stored
 eight vertex references. The interpolant is continuous across every level boundary.
 )doc")
         .def(py::init([](std::shared_ptr<Hierarchy> h, py::object max_level) {
+                 if (!h)
+                     throw py::type_error(
+                         "Mesh: hierarchy must be an amrstitch.Hierarchy, not None");
                  const int ml = max_level.is_none() ? -1 : max_level.cast<int>();
                  py::gil_scoped_release release;
                  return std::make_shared<Mesh>(h, ml);
@@ -56,14 +67,37 @@ eight vertex references. The interpolant is continuous across every level bounda
         .def(
             "sample",
             [](const Mesh& mesh, const PointArray& pts) {
-                return map_points<double>(pts, [&](const Vec3& p) { return mesh.sample(p); });
+                const Hierarchy& h = mesh.hierarchy();
+                return map_points<double>(
+                    pts, [&](const Vec3& p) { return mesh.sample(h.to_frame(p)); });
             },
             py::arg("points"), "Interpolated values at (N, 3) world points; NaN outside.")
         .def(
+            "sample_with_levels",
+            [](const Mesh& mesh, const PointArray& pts) {
+                const size_t n = checked_points(pts);
+                py::array_t<double> values(static_cast<py::ssize_t>(n));
+                py::array_t<int32_t> levels(static_cast<py::ssize_t>(n));
+                double* v = values.mutable_data();
+                int32_t* lv = levels.mutable_data();
+                const Hierarchy& h = mesh.hierarchy();
+                for_points(pts, [&](size_t i, const Vec3& p) {
+                    int level = -1;
+                    v[i] = mesh.sample(h.to_frame(p), &level);
+                    lv[i] = level;
+                });
+                return py::make_tuple(values, levels);
+            },
+            py::arg("points"),
+            "(values, levels) at (N, 3) world points: the interpolated value (NaN outside) "
+            "and the level of the cell holding the point (-1 outside), whose opacity and "
+            "saturation weights apply there.")
+        .def(
             "containing_cells",
             [](const Mesh& mesh, const PointArray& pts) {
-                return map_points<int32_t>(pts,
-                                           [&](const Vec3& p) { return mesh.containing_cells(p); });
+                const Hierarchy& h = mesh.hierarchy();
+                return map_points<int32_t>(
+                    pts, [&](const Vec3& p) { return mesh.containing_cells(h.to_frame(p)); });
             },
             py::arg("points"), "How many cells of the mesh hold each point (tiling check).")
         .def("cell_counts",
@@ -79,7 +113,13 @@ eight vertex references. The interpolant is continuous across every level bounda
                  d["folded_cubes_split"] = c.folded_cubes_split;
                  return d;
              })
-        .def("volume", &Mesh::volume, py::call_guard<py::gil_scoped_release>())
+        .def(
+            "volume",
+            [](const Mesh& mesh) {
+                const double s = mesh.hierarchy().frame_scale();
+                return mesh.volume() * s * s * s;
+            },
+            py::call_guard<py::gil_scoped_release>(), "Volume of the complete mesh (world units).")
         .def(
             "jacobian_range",
             [](const Mesh& mesh, bool boundary) {
@@ -107,10 +147,11 @@ eight vertex references. The interpolant is continuous across every level bounda
                     const ExplicitCell& c = cells[static_cast<size_t>(i)];
                     const CellCorners cc = mesh.corners(c);
                     const Index3 cube = mesh.cube_of(c);
-                    for (py::ssize_t k = 0; k < 8; ++k)
-                        for (py::ssize_t a = 0; a < 3; ++a)
-                            p(i, k, a) =
-                                cc.position[static_cast<size_t>(k)][static_cast<size_t>(a)];
+                    for (py::ssize_t k = 0; k < 8; ++k) {
+                        const Vec3 w =
+                            mesh.hierarchy().to_world(cc.position[static_cast<size_t>(k)]);
+                        for (py::ssize_t a = 0; a < 3; ++a) p(i, k, a) = w[static_cast<size_t>(a)];
+                    }
                     q(i, 0) = c.level;
                     q(i, 1) = static_cast<int64_t>(c.shape);
                     q(i, 2) = c.split();

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "bindings/bindings.h"
+#include "bindings/interruptible.h"
 #include "core/renderer.h"
 
 namespace py = pybind11;
@@ -65,6 +66,9 @@ void bind_render(py::module_& m) {
     py::enum_<Mapping>(m, "Mapping", "How cube parameters along a ray are found in a cell.")
         .value("LINEAR", Mapping::Linear)
         .value("EXACT", Mapping::Exact);
+    py::enum_<Faces>(m, "Faces", "How rays meet the faces of stitch and border cells.")
+        .value("TRIANGLES", Faces::Triangles)
+        .value("EXACT", Faces::Exact);
 
     py::class_<RenderSettings>(m, "RenderSettings",
                                "Everything a render is configured with; see amrstitch.render().")
@@ -94,6 +98,7 @@ void bind_render(py::module_& m) {
         .def_readwrite("order", &RenderSettings::order)
         .def_readwrite("samples_per_cell", &RenderSettings::samples_per_cell)
         .def_readwrite("mapping", &RenderSettings::mapping)
+        .def_readwrite("faces", &RenderSettings::faces)
         .def_readwrite("threads", &RenderSettings::threads)
         .def_readwrite("tile_size", &RenderSettings::tile_size)
         .def_readwrite("background", &RenderSettings::background)
@@ -166,11 +171,10 @@ and `cancelled` is True.
                 if (index < 0 || index >= r.num_passes()) {
                     throw py::index_error("pass index out of range");
                 }
-                PassResult res;
-                {
-                    py::gil_scoped_release release;
-                    res = r.render_pass(index, control.get());
-                }
+                // Ctrl-C cancels the pass and raises KeyboardInterrupt (interruptible.h).
+                if (!control) control = std::make_shared<RenderControl>();
+                PassResult res = run_interruptible(
+                    control->cancel, [&] { return r.render_pass(index, control.get()); });
                 if (!res.complete) return py::none();
                 const std::vector<py::ssize_t> shape{static_cast<py::ssize_t>(r.height()),
                                                      static_cast<py::ssize_t>(r.width()),
@@ -180,9 +184,11 @@ and `cancelled` is True.
                 py::dict stats = stats_dict(res.stats);
                 if (!res.debug_segments.empty()) {
                     py::list segs;
-                    for (const Segment& sg : res.debug_segments) {
-                        segs.append(
-                            py::make_tuple(sg.t0, sg.t1, sg.T, sg.E[0], sg.flags, sg.source));
+                    for (size_t k = 0; k < res.debug_segments.size(); ++k) {
+                        const Segment& sg = res.debug_segments[k];
+                        const auto& item = res.debug_items[k];
+                        segs.append(py::make_tuple(sg.t0, sg.t1, sg.T, sg.E[0], sg.flags, sg.source,
+                                                   item.first, item.second));
                     }
                     stats["debug_segments"] = segs;
                 }

@@ -23,8 +23,9 @@ struct Worker {
     SegmentEmitter emitter;
     ChainCheck check;
     PassStats stats;
-    Worker(const Mesh& mesh, const DualBlocks& blocks, const PassPlan& plan, bool keep_empty)
-        : sink(keep_empty), emitter(mesh, blocks, plan), check(mesh.hierarchy()) {}
+    Worker(const Mesh& mesh, const DualBlocks& blocks, const PassPlan& plan, bool keep_empty,
+           bool exact_faces)
+        : sink(keep_empty), emitter(mesh, blocks, plan, exact_faces), check(mesh.hierarchy()) {}
 };
 
 void check_range(const RayRange& r, size_t npix) {
@@ -46,17 +47,39 @@ void check_range(const RayRange& r, size_t npix) {
     }
 }
 
+// World distances along camera rays and the world clip box, in the mesh frame.
+void to_mesh_frame(RayRange& r, const Hierarchy& h) {
+    for (double& t : r.near) t /= h.frame_scale();
+    for (double& t : r.far) t /= h.frame_scale();
+    if (r.has_box) {
+        r.box_lo = h.to_frame(r.box_lo);
+        r.box_hi = h.to_frame(r.box_hi);
+    }
+}
+
 }  // namespace
 
 Renderer::Renderer(const Mesh& mesh, const Camera& camera, const TransferFunction& tf,
                    RenderSettings settings)
     : mesh_(mesh),
       blocks_(mesh.dual_blocks()),
-      camera_(camera),
-      tf_(tf),
+      camera_(camera_in_mesh_frame(camera, mesh.hierarchy(), mesh.max_level())),  // issue 12
+      // The renderer works in the mesh frame (Hierarchy's comment): t and lengths are in
+      // frame units, so the opacity unit is converted with the camera.
+      tf_(tf.with_unit(tf.unit() / mesh.hierarchy().frame_scale())),
       settings_(std::move(settings)) {
-    if (settings_.samples_per_cell < 1 || settings_.samples_per_cell > 1 << 16) {
-        throw std::invalid_argument("render: samples_per_cell must be in 1..65536");
+    if (settings_.samples_per_cell < 1 || settings_.samples_per_cell > kMaxSamplesPerCell) {
+        throw std::invalid_argument("render: samples_per_cell must be in 1.." +
+                                    std::to_string(kMaxSamplesPerCell));
+    }
+    for (double b : settings_.background) {
+        if (!std::isfinite(b) || std::fabs(b) > kMaxColour) {
+            throw std::invalid_argument("render: background values must be finite, |b| <= 1e38");
+        }
+    }
+    if (settings_.threads < 0 || settings_.threads > kMaxThreads) {
+        throw std::invalid_argument("render: threads must be in 0.." + std::to_string(kMaxThreads) +
+                                    " (0: every core)");
     }
     if (settings_.tile_size < 4 || settings_.tile_size > 1024) {
         throw std::invalid_argument("render: tile_size must be in 4..1024");
@@ -69,6 +92,7 @@ Renderer::Renderer(const Mesh& mesh, const Camera& camera, const TransferFunctio
     }
     check_range(settings_.range,
                 static_cast<size_t>(camera_.width()) * static_cast<size_t>(camera_.height()));
+    to_mesh_frame(settings_.range, mesh_.hierarchy());
     // The finest level present in the mesh (a mesh may be built for fewer levels).
     finest_ = 0;
     for (const auto& r : mesh_.regular_regions()) finest_ = std::max(finest_, r.level);
@@ -149,7 +173,8 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     const int nthreads = resolve_threads(settings_.threads);
     std::vector<Worker> workers;
     workers.reserve(static_cast<size_t>(nthreads));
-    for (int w = 0; w < nthreads; ++w) workers.emplace_back(mesh_, blocks_, plan, check);
+    for (int w = 0; w < nthreads; ++w)
+        workers.emplace_back(mesh_, blocks_, plan, check, settings_.faces == Faces::Exact);
     const size_t ntiles = grid.count();
     std::atomic<size_t> done{0};
     if (control) control->progress = 0.0;
@@ -178,6 +203,10 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
                     const Segment *b = wk.sink.begin(p), *e = wk.sink.end(p);
                     if (x == settings_.debug_x && y == settings_.debug_y) {
                         result.debug_segments.assign(b, e);  // only one tile holds this pixel
+                        for (const Segment* q = b; q < e; ++q) {
+                            const PassItem& it = plan.items[q->source];
+                            result.debug_items.emplace_back(it.kind, it.index);
+                        }
                     }
                     if (check && !wk.check.chained(b, e, tile.rays[p], check_level)) {
                         ++wk.stats.unchained_pixels;
@@ -202,6 +231,11 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
         st.shaded_crossings += wk.stats.shaded_crossings;
         // Two buffers per thread: the segments and their bucketed copy.
         st.peak_segment_bytes += 2 * wk.sink.peak() * sizeof(Segment);
+    }
+    const double scale = mesh_.hierarchy().frame_scale();  // debug t back to world distance
+    for (Segment& sg : result.debug_segments) {
+        sg.t0 *= scale;
+        sg.t1 *= scale;
     }
     st.watertight_checked = check;
     result.complete = done.load() == ntiles;

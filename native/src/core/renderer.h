@@ -20,6 +20,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "core/camera.h"
@@ -32,6 +33,9 @@
 #include "core/transfer_function.h"
 
 namespace amrstitch {
+
+// Midpoint sums converge as 1/n^2: far beyond this the error is rounding, not quadrature.
+constexpr int kMaxSamplesPerCell = 4096;
 
 // Shared with a UI thread: cancel() stops a pass between tiles; progress is the
 // fraction of the current pass's tiles done.
@@ -65,6 +69,7 @@ struct PassResult {
     PassStats stats;
     bool complete = true;  // false when cancelled
     std::vector<Segment> debug_segments;
+    std::vector<std::pair<int, uint32_t>> debug_items;  // (kind, index) of each one's item
 };
 
 class Renderer {
