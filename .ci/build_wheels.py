@@ -11,14 +11,17 @@ only needs the headers of its Python version, and they are the same for every CP
     .venv/bin/python .ci/build_wheels.py --targets all   # every platform, 5 x 2 wheels
 
 Linux wheels are checked and tagged by `auditwheel repair --plat manylinux_2_28_<arch>`
-(it refuses a wheel that needs a newer glibc or any library outside the policy); the
-others get their tag from the target. The finished wheels land in dist/wheels.
+(it refuses a wheel that needs a newer glibc or any library outside the policy); for
+another architecture than this machine's, `auditwheel show` checks and `wheel tags`
+writes the tag (repair only knows this machine's policies). The others get their tag
+from the target. The finished wheels land in dist/wheels.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -96,10 +99,11 @@ def build_one(target: Target, py: str, tmp: Path) -> Path:
         env["_PYTHON_HOST_PLATFORM"] = target.wheel_plat  # the wheel's platform tag
         env["SETUPTOOLS_EXT_SUFFIX"] = suffix  # the module's file name (SKBUILD_SOABI)
         stage = ROOT / "build" / "cross-python" / f"{target.platform}-cp{py}"
-        defines["Python_INCLUDE_DIR"] = str(cross_python.include_dir(include, target, stage))
+        headers = cross_python.include_dir(include, target, stage)
+        defines["Python_INCLUDE_DIR"] = str(headers)
         if target.system == "Windows":
             defines["Python_LIBRARY"] = str(
-                cross_python.import_library(py, stage, linux_module(py), zig_toolchain.zig())
+                cross_python.import_library(py, headers, stage, zig_toolchain.zig())
             )
             # FindPython without an interpreter adds the host's -ldl -lm; MinGW has neither
             # (they live in its C runtime), so empty archives satisfy the linker.
@@ -126,14 +130,6 @@ def host_platform() -> str:
     return {"linux-x86_64": "linux-x64", "linux-aarch64": "linux-arm64"}.get(machine, machine)
 
 
-def linux_module(py: str) -> Path:
-    """The linux-x64 _core of this Python (its Python imports list the C API it uses)."""
-    found = sorted((ROOT / "build" / "native" / f"linux-x64-cp{py}").glob("_core*.so"))
-    if not found:
-        raise SystemExit(f"build_wheels: build linux-x64 cp{py} before windows-x64")
-    return found[0]
-
-
 def finish(built: Path, target: Target) -> Path:
     """Check and tag a Linux wheel with auditwheel; move any wheel into dist/wheels."""
     name, ver, py_tag, abi_tag, _ = built.name[: -len(".whl")].split("-")
@@ -144,16 +140,58 @@ def finish(built: Path, target: Target) -> Path:
         out = WHEELS / built.name
         shutil.move(built, out)
         return out
+    if target.processor == os.uname().machine:
+        return repair(built, target.audit_plat)
+    return show_and_tag(built, target.audit_plat)
+
+
+def auditwheel(*args: str) -> subprocess.CompletedProcess:
     env = dict(os.environ)  # auditwheel runs patchelf (pip `patchelf`) from PATH
     env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env.get('PATH', '')}"
-    audit = subprocess.run(
-        [sys.executable, "-m", "auditwheel", "repair", "--plat", target.audit_plat,
-         "--only-plat", "-w", str(WHEELS), str(built)],
-        env=env, capture_output=True, text=True,
-    )  # fmt: skip
+    return subprocess.run(
+        [sys.executable, "-m", "auditwheel", *args], env=env, capture_output=True, text=True
+    )
+
+
+def repair(built: Path, plat: str) -> Path:
+    """This machine's architecture: auditwheel checks the wheel and writes the tag."""
+    audit = auditwheel("repair", "--plat", plat, "--only-plat", "-w", str(WHEELS), str(built))
     if audit.returncode != 0:
         raise SystemExit(f"build_wheels: auditwheel refused {built.name}:\n{audit.stderr}")
-    return WHEELS / f"{name}-{ver}-{py_tag}-{abi_tag}-{target.audit_plat}.whl"
+    name, ver, py_tag, abi_tag, _ = built.name[: -len(".whl")].split("-")
+    return WHEELS / f"{name}-{ver}-{py_tag}-{abi_tag}-{plat}.whl"
+
+
+def show_and_tag(built: Path, plat: str) -> Path:
+    """Another architecture: `auditwheel repair` accepts only this machine's policies, but
+    `auditwheel show` analyses any wheel. The tag is written (`wheel tags`) only when the
+    policy show reports (symbol versions and external libraries together) is plat's or
+    an older glibc's, for the same architecture."""
+    audit = auditwheel("show", str(built))
+    found = re.search(r'platform tag:\s*"manylinux_(\d+)_(\d+)_(\w+)"', audit.stdout)
+    want = re.fullmatch(r"manylinux_(\d+)_(\d+)_(\w+)", plat)
+    assert want is not None
+    if (
+        audit.returncode != 0
+        or found is None
+        or found[3] != want[3]
+        or (int(found[1]), int(found[2])) > (int(want[1]), int(want[2]))
+    ):
+        raise SystemExit(
+            f"build_wheels: auditwheel show does not find {built.name} consistent with {plat}:"
+            f"\n{audit.stdout}{audit.stderr}"
+        )
+    moved = WHEELS / built.name
+    shutil.move(built, moved)
+    subprocess.run(
+        [sys.executable, "-m", "wheel", "tags", "--remove", "--platform-tag", plat, str(moved)],
+        check=True, capture_output=True,
+    )  # fmt: skip
+    name, ver, py_tag, abi_tag, _ = built.name[: -len(".whl")].split("-")
+    out = WHEELS / f"{name}-{ver}-{py_tag}-{abi_tag}-{plat}.whl"
+    if not out.is_file():
+        raise SystemExit(f"build_wheels: `wheel tags` did not write {out.name}")
+    return out
 
 
 def main(argv: list[str]) -> int:
@@ -167,10 +205,11 @@ def main(argv: list[str]) -> int:
     unknown = [n for n in names if n not in TARGETS]
     if unknown:
         raise SystemExit(f"build_wheels: unknown target(s) {unknown}; known: {list(TARGETS)}")
-    # Windows needs the C API list of the linux-x64 build of the same Python.
     names.sort(key=lambda n: list(TARGETS).index(n))
     # Dev builds drop _core*.so into the package folder; never ship those in a wheel.
-    for stray in (ROOT / "native" / "python" / "amrstitch").glob("_core*"):
+    # (_core.pyi, the stubs, is source and stays.)
+    package = ROOT / "native" / "python" / "amrstitch"
+    for stray in [*package.glob("_core*.so"), *package.glob("_core*.pyd")]:
         stray.unlink()
     WHEELS.mkdir(parents=True, exist_ok=True)
     tmp = ROOT / "build" / "wheel-tmp"

@@ -5,8 +5,8 @@ targets use the host's as they are (x86_64 and aarch64 Linux have the same type 
 macOS gets the host's with the Linux-only feature macros dropped; 64-bit Windows gets
 .ci/cross/pyconfig-win_amd64.h, since there `long` is 32 bits and the C API is imported
 from pythonXY.dll. Windows also needs an import library for that DLL: it is made with
-`zig dlltool` from a .def file listing the C API symbols the module uses, read from the
-linux-x64 build of the same module (same sources, same Python version).
+`zig dlltool` from a .def file listing the C API the Python headers declare (data
+marked as such).
 """
 
 from __future__ import annotations
@@ -47,29 +47,36 @@ def include_dir(host_include: Path, target: _Target, stage: Path) -> Path:
     return dest
 
 
-def c_api_symbols(linux_module: Path) -> list[str]:
-    """The Python C API symbols (functions and data) a linux-x64 module imports."""
-    from elftools.elf.elffile import ELFFile
-
-    with linux_module.open("rb") as f:
-        dynsym = ELFFile(f).get_section_by_name(".dynsym")
-        names = {
-            s.name
-            for s in dynsym.iter_symbols()
-            if s["st_shndx"] == "SHN_UNDEF" and re.match(r"_?Py", s.name)
-        }
-    return sorted(names)
+# `PyAPI_FUNC(type) name(` / `PyAPI_DATA(type) name;` (also `(*name)` for pointers).
+_DECLARATION = re.compile(r"\bPyAPI_(FUNC|DATA)\(([^()]*)\)\s*\(?\s*\*?\s*(_*P[yY]\w*)")
 
 
-def import_library(py: str, stage: Path, linux_module: Path, zig: Path) -> Path:
-    """libpythonXY.dll.a for pythonXY.dll, exporting what the module uses."""
+def c_api(include: Path) -> dict[str, bool]:
+    """Every C API name the headers in include declare, mapped to whether it is data."""
+    found: dict[str, bool] = {}
+    for header in sorted(include.rglob("*.h")):
+        text = re.sub(r"/\*.*?\*/", "", header.read_text(errors="replace"), flags=re.S)
+        for m in _DECLARATION.finditer(text):
+            found[m[3]] = found.get(m[3], False) or m[1] == "DATA"
+    return found
+
+
+def import_library(py: str, include: Path, stage: Path, zig: Path) -> Path:
+    """libpythonXY.dll.a for pythonXY.dll, with every name the headers declare.
+
+    Data (PyExc_*, Py*_Type, _Py_NoneStruct, ...) is marked DATA: it is reached only
+    through its __imp_ pointer, there is no call thunk for it. Names a header declares
+    but the DLL lacks do no harm unless the module uses them, and then the Windows build
+    of CPython would fail the same way.
+    """
     stage.mkdir(parents=True, exist_ok=True)
-    symbols = c_api_symbols(linux_module)
-    if not symbols:
-        raise SystemExit(f"cross_python: no Python symbols imported by {linux_module}")
+    names = c_api(include)
+    if not any(names.values()) or "PyModule_Create2" not in names:
+        raise SystemExit(f"cross_python: no Python C API declarations found in {include}")
     dll = f"python{py}.dll"
     definition = stage / f"python{py}.def"
-    definition.write_text(f"LIBRARY {dll}\nEXPORTS\n" + "".join(f"  {s}\n" for s in symbols))
+    exports = "".join(f"  {n}{' DATA' if data else ''}\n" for n, data in sorted(names.items()))
+    definition.write_text(f"LIBRARY {dll}\nEXPORTS\n{exports}")
     lib = stage / f"libpython{py}.dll.a"
     subprocess.run(
         [zig, "dlltool", "-m", "i386:x86-64", "-d", definition, "-D", dll, "-l", lib], check=True

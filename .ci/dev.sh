@@ -3,8 +3,9 @@
 #   bash .ci/dev.sh demo      set up, build, render the sample scene into out/
 #   bash .ci/dev.sh test      set up, build, lint, the whole test suite, then sanitize + fuzz
 #   bash .ci/dev.sh build     set up and build wheels + extension zip only
-#   bash .ci/dev.sh release   wheels and zips for every platform, checked (slow: Zig builds
-#                             its libc++ once per target, minutes each, cached in ~/.cache/zig)
+#   bash .ci/dev.sh release   wheels and zips for every platform, checked, and the core tests
+#                             on the linux-arm64 wheel under qemu (slow: see README)
+#   bash .ci/dev.sh emulate   only those emulated aarch64 core tests (after `release`)
 #   bash .ci/dev.sh devbuild  fast in-place build of amrstitch._core (PYTHONPATH=native/python)
 #   bash .ci/dev.sh lint      ruff + clang-format checks
 #   bash .ci/dev.sh ctest     C++ unit tests (native/tests), debug build with DCHECKs
@@ -29,7 +30,7 @@ find_python() {  # find_python 3.13 -> path of an interpreter of that version
 BUILD_TOOLS=(numpy pybind11 "scikit-build-core>=0.10" ninja cmake pytest)
 # Zig compiles the portable wheels; auditwheel checks and tags them; the parsers read
 # the built binaries' headers (tests/test_wheel_binaries.py).
-WHEEL_TOOLS=("ziglang==0.17.*" "auditwheel==6.*" patchelf pyelftools pefile lief)
+WHEEL_TOOLS=("ziglang==0.17.*" "auditwheel==6.*" patchelf "wheel>=0.43" pyelftools pefile lief)
 # venv DIR PYVER PKG... : create DIR once, install packages only when the list changes.
 venv() {
     local dir=$1 ver=$2; shift 2
@@ -58,6 +59,18 @@ build_wheels() {  # build_wheels [TARGETS]: linux-x64 (default), a comma list, o
         dist/wheels/amrstitch-*-cp313-*manylinux_2_28_x86_64.whl
     .venv311/bin/python -m pip install -q --no-deps --force-reinstall \
         dist/wheels/amrstitch-*-cp311-*manylinux_2_28_x86_64.whl
+}
+
+# qemu-user runs the aarch64 wheel's tests on this x86_64 machine (installed once).
+ensure_qemu() {
+    command -v qemu-aarch64 >/dev/null && return 0
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq qemu-user >/dev/null
+}
+
+emulate() {
+    ensure_qemu
+    .venv/bin/python .ci/emulated_tests.py "$@"
 }
 
 build_extension() {
@@ -207,7 +220,9 @@ case "${1:-}" in
     release)
         setup; build_wheels all; build_extension
         .venv/bin/python -m pytest tests/test_wheel_binaries.py tests/test_version.py -q
+        emulate
         ;;
+    emulate) emulate "${@:2}" ;;
     devbuild) devbuild ;;
     ctest) ctest_debug ;;
     sanitize) asan; tsan ;;
@@ -215,5 +230,5 @@ case "${1:-}" in
     tsan) tsan ;;
     fuzz) fuzz ;;
     lint) lint ;;
-    *) sed -n '2,11p' "$0"; exit 2 ;;
+    *) sed -n '2,12p' "$0"; exit 2 ;;
 esac

@@ -30,8 +30,8 @@ def zig() -> Path:
     return Path(ziglang.__file__).parent / "zig"
 
 
-def _script(path: Path, command: str) -> None:
-    text = f'#!/bin/sh\nexec {command} "$@"\n'
+def _script(path: Path, command: str, prelude: str = "") -> None:
+    text = f'#!/bin/sh\n{prelude}exec {command} "$@"\n'
     if not path.exists() or path.read_text() != text:
         path.write_text(text)
         path.chmod(0o755)
@@ -42,7 +42,15 @@ def write(folder: Path, target: _Target) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     z = zig()
     _script(folder / "cc", f"'{z}' cc -target {target.zig}")
-    _script(folder / "c++", f"'{z}' c++ -target {target.zig}")
+    # Zig's Mach-O linker crashes on `-bundle` (CMake's flag for a MODULE library on
+    # Darwin); a `-shared` dylib with `-undefined dynamic_lookup` (added by pybind11)
+    # loads the same way with Python's dlopen, so the macOS wrapper swaps the flag.
+    swap_bundle = (
+        'for a; do shift; [ "$a" = -bundle ] && a=-shared; set -- "$@" "$a"; done\n'
+        if target.system == "Darwin"
+        else ""
+    )
+    _script(folder / "c++", f"'{z}' c++ -target {target.zig}", swap_bundle)
     _script(folder / "ar", f"'{z}' ar")
     _script(folder / "ranlib", f"'{z}' ranlib")
     # pybind11 strips Release modules with CMAKE_STRIP; the host's strip knows only its

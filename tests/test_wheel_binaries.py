@@ -5,7 +5,9 @@ The headers are read with maintained parsers (pyelftools for ELF, pefile for PE,
 for Mach-O), never by loading the module, so wheels for other systems are checked here
 too: Linux modules need only glibc <= 2.28 symbol versions and no C++ runtime library;
 Windows modules import only pythonXY.dll of their Python and system DLLs; macOS modules
-link only system dylibs and leave the Python C API to dynamic lookup (no libpython).
+link only system dylibs, leave the Python C API to dynamic (flat) lookup (no libpython)
+and name macOS 11.0 as their minimum, as Blender 4.2's own bpy wheels do. Each zip holds
+one platform and exactly its two wheels.
 """
 
 from __future__ import annotations
@@ -78,6 +80,36 @@ def test_module_matches_its_wheel_tag(wheel: Path, tmp_path: Path):
         pytest.fail(f"unexpected platform tag {plat}")
 
 
+# Blender's platform names and the wheel platform tags that belong to each.
+BLENDER_PLATFORMS = {
+    "linux-x64": r"manylinux_2_28_x86_64",
+    "linux-arm64": r"manylinux_2_28_aarch64",
+    "macos-x64": r"macosx_11_0_x86_64",
+    "macos-arm64": r"macosx_11_0_arm64",
+    "windows-x64": r"win_amd64",
+}
+
+
+def built_zips() -> list[Path]:
+    return sorted((ROOT / "dist").glob(f"amr_stitch-{VERSION}-*.zip"))
+
+
+@pytest.mark.parametrize("path", built_zips(), ids=[z.stem for z in built_zips()])
+def test_each_zip_is_one_platform_with_only_its_wheels(path: Path):
+    platform = path.stem.rsplit("-", 1)[1].replace("_", "-")
+    assert platform in BLENDER_PLATFORMS
+    with zipfile.ZipFile(path) as z:
+        manifest = tomllib.loads(z.read("blender_manifest.toml").decode())
+        inside = sorted(n for n in z.namelist() if n.startswith("wheels/") and n.endswith(".whl"))
+    # --split-platforms writes what Blender uses for this zip into [build.generated].
+    generated = manifest["build"]["generated"]
+    assert generated["platforms"] == [platform]
+    assert sorted(w.removeprefix("./") for w in generated["wheels"]) == inside
+    tags = [(w.split("-")[2], w[: -len(".whl")].split("-")[4]) for w in inside]
+    assert sorted(py for py, _ in tags) == ["cp311", "cp313"]  # Blender 4.2-5.0 and 5.1+
+    assert all(re.fullmatch(BLENDER_PLATFORMS[platform], plat) for _, plat in tags), tags
+
+
 def check_elf(path: Path, arch: str) -> None:
     from elftools.elf.dynamic import DynamicSection
     from elftools.elf.elffile import ELFFile
@@ -132,16 +164,33 @@ def check_macho(path: Path, arch: str) -> None:
     binary = lief.MachO.parse(str(path)).at(0)  # a thin file: one binary
     cpu = {"arm64": lief.MachO.Header.CPU_TYPE.ARM64, "x86_64": lief.MachO.Header.CPU_TYPE.X86_64}
     assert binary.header.cpu_type == cpu[arch]
-    assert binary.header.file_type in (
-        lief.MachO.Header.FILE_TYPE.BUNDLE,
-        lief.MachO.Header.FILE_TYPE.DYLIB,
+    # A dylib, not a bundle (Zig's linker cannot write those); Python dlopens either.
+    assert binary.header.file_type == lief.MachO.Header.FILE_TYPE.DYLIB
+    loads = {
+        c.name
+        for c in binary.commands
+        if c.command
+        in (lief.MachO.LoadCommand.TYPE.LOAD_DYLIB, lief.MachO.LoadCommand.TYPE.LOAD_WEAK_DYLIB)
+    }
+    assert loads <= MACOS_LIBS, loads  # no libc++ of the build machine, no libpython
+    assert binary.build_version.platform == lief.MachO.BuildVersion.PLATFORMS.MACOS
+    assert tuple(binary.build_version.minos[:2]) == MACOS_MIN  # what the wheel tag says
+    bindings = (
+        binary.dyld_chained_fixups.bindings
+        if binary.has_dyld_chained_fixups
+        else binary.dyld_info.bindings
     )
-    libs = {lib.name for lib in binary.libraries}
-    assert libs <= MACOS_LIBS, libs  # no libc++ of the build machine, no libpython
-    assert tuple(binary.build_version.minos[:2]) <= MACOS_MIN
-    python_imports = [s for s in binary.imported_symbols if re.match(r"__?Py", s.name)]
-    assert python_imports, "the module uses no Python symbols?"
-    # Two-level namespace ordinal 0xfe (-2 signed): looked up in the loading process.
-    flat = {s.name for s in python_imports if s.library_ordinal in (0xFE, -2)}
-    assert flat == {s.name for s in python_imports}
+    # Weak binds (ordinal 0, this image) only coalesce C++ inline definitions.
+    weak = lief.MachO.DyldBindingInfo.CLASS.WEAK
+    ordinals = {
+        b.symbol.name: b.library_ordinal
+        for b in bindings
+        if b.has_symbol and getattr(b, "binding_class", None) != weak
+    }
+    python = {name: o for name, o in ordinals.items() if re.match(r"__?Py", name)}
+    assert "_PyModule_Create2" in python or "_PyModuleDef_Init" in python, sorted(python)
+    # Flat lookup (BIND_SPECIAL_DYLIB_FLAT_LOOKUP, -2): found in the loading process,
+    # whichever Python binary or libpython that is; everything else from libSystem (1).
+    assert set(python.values()) == {-2}, {n: o for n, o in python.items() if o != -2}
+    assert {o for n, o in ordinals.items() if n not in python} <= {1}
     assert "_PyInit__core" in {s.name for s in binary.exported_symbols}
