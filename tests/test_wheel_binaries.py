@@ -46,7 +46,8 @@ def wheel_ids() -> list[str]:
 def module_of(wheel: Path, tmp_path: Path) -> tuple[str, Path]:
     """The one compiled module in a wheel: its name in the wheel and an extracted copy."""
     with zipfile.ZipFile(wheel) as z:
-        (name,) = [n for n in z.namelist() if re.fullmatch(r"amrstitch/_core\..+", n)]
+        # The compiled module only (the wheel also carries the stubs, _core.pyi).
+        (name,) = [n for n in z.namelist() if re.fullmatch(r"amrstitch/_core\.[^/]+\.(so|pyd)", n)]
         out = tmp_path / Path(name).name
         out.write_bytes(z.read(name))
     return name, out
