@@ -54,15 +54,19 @@ Dual cells and stitch cells of a hierarchy (DESIGN.md section 4).
 Regular dual cells are kept implicit per box; stitch and border cells are stored as
 eight vertex references. The interpolant is continuous across every level boundary.
 )doc")
-        .def(py::init([](std::shared_ptr<Hierarchy> h, py::object max_level) {
+        .def(py::init([](std::shared_ptr<Hierarchy> h, py::object max_level, int threads) {
                  if (!h)
                      throw py::type_error(
                          "Mesh: hierarchy must be an amrstitch.Hierarchy, not None");
                  const int ml = max_level.is_none() ? -1 : max_level.cast<int>();
+                 if (threads < 0 || threads > kMaxThreads)
+                     throw py::value_error("Mesh: threads must be 0 (all cores) to " +
+                                           std::to_string(kMaxThreads) + ", not " +
+                                           std::to_string(threads));
                  py::gil_scoped_release release;
-                 return std::make_shared<Mesh>(h, ml);
+                 return std::make_shared<Mesh>(h, ml, threads);
              }),
-             py::arg("hierarchy"), py::arg("max_level") = py::none())
+             py::arg("hierarchy"), py::arg("max_level") = py::none(), py::arg("threads") = 0)
         .def_property_readonly("max_level", &Mesh::max_level)
         .def(
             "sample",

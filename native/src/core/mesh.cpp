@@ -48,7 +48,7 @@ constexpr int kSplitFaces[6][4] = {{0, 2, 4, 6}, {1, 5, 3, 7}, {0, 4, 1, 5},
 
 }  // namespace
 
-Mesh::Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level)
+Mesh::Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level, int threads)
     : hierarchy_(std::move(hierarchy)) {
     if (!hierarchy_) throw std::invalid_argument("Mesh: hierarchy must not be None");
     const int finest = hierarchy_->num_levels() - 1;
@@ -88,7 +88,7 @@ Mesh::Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level)
               [](const BoxStart& a, const BoxStart& b) { return a.offset < b.offset; });
     search_radius_.assign(static_cast<size_t>(max_level_ + 1), 1);
     lookup_.resize(static_cast<size_t>(max_level_ + 1));
-    for (int l = 0; l <= max_level_; ++l) build_level(l);
+    for (int l = 0; l <= max_level_; ++l) build_level(l, threads);
     if (regions_.empty() && cells_.empty()) {
         // Dual cells span between cell centres: a layer one cell thick has no volume.
         const IndexBox& d = hierarchy_->level(0).domain;
@@ -135,56 +135,6 @@ bool Mesh::representative(int l, const Index3& p, int& rep_level, CellRef& ref,
     return false;
 }
 
-void Mesh::build_level(int l) {
-    const Level& lev = hierarchy_->level(l);
-    for (size_t b = 0; b < lev.boxes.size(); ++b) {
-        const IndexBox& box = lev.boxes[b];
-        // Regular region: cubes whose 8 corners all lie in this box.
-        RegularRegion region;
-        region.level = l;
-        region.box = static_cast<int>(b);
-        region.cubes = {box.lo, {box.hi[0] - 1, box.hi[1] - 1, box.hi[2] - 1}};
-        if (!region.cubes.empty() && l < max_level_) {
-            const int64_t r = lev.ratio_to_finer;
-            std::vector<int32_t> fine;
-            hierarchy_->level(l + 1).index.query(box.grown(1).refined(r), fine);
-            for (int32_t f : fine) {
-                const IndexBox under =
-                    hierarchy_->level(l + 1).boxes[static_cast<size_t>(f)].coarsened(r);
-                // A cube has a covered corner when its lower corner is within one cell below.
-                const IndexBox hole =
-                    IndexBox{{under.lo[0] - 1, under.lo[1] - 1, under.lo[2] - 1}, under.hi}
-                        .intersection(region.cubes);
-                // Keep holes disjoint: add only what earlier holes do not cover.
-                std::vector<IndexBox> pieces{hole}, next;
-                for (const IndexBox& earlier : region.holes) {
-                    next.clear();
-                    for (const IndexBox& p : pieces) subtract(p, earlier, next);
-                    pieces.swap(next);
-                }
-                for (const IndexBox& p : pieces) {
-                    if (!p.empty()) region.holes.push_back(p);
-                }
-            }
-        }
-        if (!region.cubes.empty()) regions_.push_back(std::move(region));
-        // The shell: cubes with some but not all corners in this box.
-        const IndexBox shell = IndexBox{box.lo, box.hi}.grown(1);
-        for (int64_t k = shell.lo[2]; k <= box.hi[2]; ++k)
-            for (int64_t j = shell.lo[1]; j <= box.hi[1]; ++j) {
-                const bool inner_jk =
-                    k >= box.lo[2] && k < box.hi[2] && j >= box.lo[1] && j < box.hi[1];
-                for (int64_t i = shell.lo[0]; i <= box.hi[0]; ++i) {
-                    if (inner_jk && i >= box.lo[0] && i < box.hi[0]) {
-                        i = box.hi[0] - 1;  // skip the regular interior of this row
-                        continue;
-                    }
-                    emit_shell_cube(l, static_cast<int>(b), {i, j, k});
-                }
-            }
-    }
-}
-
 Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube) const {
     CubeCorners out;
     const Level& lev = hierarchy_->level(l);
@@ -220,7 +170,7 @@ CellCorners Mesh::corners_from(const CubeCorners& r) const {
     return cc;
 }
 
-void Mesh::emit_shell_cube(int l, int b, const Index3& cube) {
+void Mesh::emit_shell_cube(int l, int b, const Index3& cube, ShellOut& out) const {
     // The box of the first real corner owns the cube, so each cube is emitted once.
     const Level& lev = hierarchy_->level(l);
     for (size_t c = 0; c < 8; ++c) {
@@ -249,12 +199,11 @@ void Mesh::emit_shell_cube(int l, int b, const Index3& cube) {
                 std::max(displacement, std::abs(cc.position[c][a] - lattice[a]) / lev.dx[a]);
         }
     }
-    int& radius = search_radius_[static_cast<size_t>(l)];
-    radius = std::max(radius, static_cast<int>(std::ceil(displacement)) + 1);
+    out.radius = std::max(out.radius, static_cast<int>(std::ceil(displacement)) + 1);
     if (cell.shape != CellShape::DualHex && folds(cc, l)) {
-        emit_split(cell, cc);
+        emit_split(cell, cc, out);
     } else {
-        cells_.push_back(cell);
+        out.cells.push_back(cell);
     }
 }
 
@@ -270,8 +219,8 @@ bool Mesh::folds(const CellCorners& cc, int level) const {
     return false;
 }
 
-void Mesh::emit_split(const ExplicitCell& cell, const CellCorners& cc) {
-    ++folded_cubes_;
+void Mesh::emit_split(const ExplicitCell& cell, const CellCorners& cc, ShellOut& out) const {
+    ++out.folded;
     const Index3 cube = cube_of(cell);
     std::vector<int> faces;
     for (int n = 0; n < 6; ++n) {
@@ -320,10 +269,11 @@ void Mesh::emit_split(const ExplicitCell& cell, const CellCorners& cc) {
     }
     // Value and position of the apex come from the same trilinear weights, so a field
     // linear in space stays exactly linear.
-    apexes_.push_back({trilinear_position(cc.position, best_t), trilinear_value(cc.value, best_t)});
+    out.apexes.push_back(
+        {trilinear_position(cc.position, best_t), trilinear_value(cc.value, best_t)});
     for (int f : faces) {
         ExplicitCell piece = cell;
-        piece.apex = static_cast<int32_t>(apexes_.size() - 1);
+        piece.apex = static_cast<int32_t>(out.apexes.size() - 1);  // Mesh::append offsets it
         piece.face = static_cast<uint8_t>(f);
         std::array<uint32_t, 4> ids;
         for (size_t k = 0; k < 4; ++k) ids[k] = cc.vertex[static_cast<size_t>(kSplitFaces[f][k])];
@@ -331,7 +281,7 @@ void Mesh::emit_split(const ExplicitCell& cell, const CellCorners& cc) {
         piece.shape = std::unique(ids.begin(), ids.end()) - ids.begin() == 4
                           ? CellShape::Pyramid
                           : CellShape::Tetrahedron;
-        cells_.push_back(piece);
+        out.cells.push_back(piece);
     }
 }
 

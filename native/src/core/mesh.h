@@ -29,6 +29,7 @@
 
 #include <array>
 #include <cstdint>
+#include <exception>
 #include <memory>
 #include <vector>
 
@@ -90,8 +91,9 @@ struct CellCorners {
 
 class Mesh {
   public:
-    // Builds cells of levels 0..max_level (max_level < 0: all levels).
-    Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level);
+    // Builds cells of levels 0..max_level (max_level < 0: all levels) on `threads`
+    // threads (0: all cores). The result is identical for every thread count.
+    Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level, int threads = 0);
 
     const Hierarchy& hierarchy() const { return *hierarchy_; }
     int max_level() const { return max_level_; }
@@ -147,14 +149,37 @@ class Mesh {
         std::array<int32_t, 3> cube;  // as ExplicitCell::cube
         uint32_t cell;
     };
+    // A position in the serial order of shell rows of one level: box, then k, then j.
+    struct ShellRow {
+        size_t box = 0;
+        int64_t k = 0, j = 0;
+    };
+    // One thread's share of a level's build (mesh_build.cpp): rows [begin, end).
+    struct ShellTask {
+        ShellRow begin, end;
+    };
+    // What one task emits, in serial order; apex indices are local to the task.
+    struct ShellOut {
+        std::vector<RegularRegion> regions;
+        std::vector<ExplicitCell> cells;
+        std::vector<Apex> apexes;
+        size_t folded = 0;
+        int radius = 1;
+        std::exception_ptr error;
+    };
 
     CubeCorners resolve(int l, const Index3& cube) const;
     CellCorners corners_of_cube(int l, const Index3& cube) const;
     CellCorners corners_from(const CubeCorners& resolved) const;
-    void build_level(int l);
-    void emit_shell_cube(int l, int b, const Index3& cube);
+    void build_level(int l, int threads);
+    RegularRegion regular_region(int l, size_t b) const;
+    bool next_row(int l, ShellRow& row) const;
+    int64_t row_cubes(int l, const ShellRow& row) const;
+    void build_task(int l, const ShellTask& task, ShellOut& out) const;
+    void append(ShellOut& out, int l);
+    void emit_shell_cube(int l, int b, const Index3& cube, ShellOut& out) const;
     bool folds(const CellCorners& cc, int level) const;
-    void emit_split(const ExplicitCell& cell, const CellCorners& cc);
+    void emit_split(const ExplicitCell& cell, const CellCorners& cc, ShellOut& out) const;
     bool covered(int l, const Index3& p) const;
     // Finest cell at level <= l holding the centre of lattice point p of level l.
     bool representative(int l, const Index3& p, int& rep_level, CellRef& ref,
