@@ -2,14 +2,20 @@
 
 Prints a table and writes bench/results/mesh_build.png (build time against the number of
 explicit boundary cells: a straight line means the build is linear in the size of the
-level boundaries, whatever the volume).
+level boundaries, whatever the volume). Then threads 1 against 2 on a generated shell of
+a few million cells: the fastest of several interleaved builds each (other work on the
+machine only ever slows a run down) and the growth of the resident set during one build,
+each in a fresh process.
 
-    PYTHONPATH=native/python .venv/bin/python bench/bench_mesh.py
+    PYTHONPATH=native/python .venv/bin/python bench/bench_mesh.py [--parallel-only]
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 import statistics
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -37,12 +43,68 @@ def median_build(h: amrstitch.Hierarchy, runs: int = 5) -> tuple[float, amrstitc
     times = []
     for _ in range(runs):
         t = time.perf_counter()
-        mesh = amrstitch.Mesh(h)
+        mesh = amrstitch.Mesh(h, threads=1)
         times.append(time.perf_counter() - t)
     return statistics.median(times), mesh
 
 
+def _status_kb(field: str) -> int:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith(field + ":"):
+            return int(line.split()[1])
+    raise RuntimeError(f"no {field} in /proc/self/status")
+
+
+def rss_growth_mb(n0: int, threads: int) -> float:
+    """Peak resident set during one build minus the resident set before it (Linux)."""
+    h = generated.shell_hierarchy(n0)
+    before = _status_kb("VmRSS")
+    Path("/proc/self/clear_refs").write_text("5")  # restart the peak (VmHWM) from now
+    mesh = amrstitch.Mesh(h, threads=threads)
+    peak = _status_kb("VmHWM")
+    del mesh
+    return (peak - before) / 1024
+
+
+def parallel_table(n0: int = 64, runs: int = 5) -> None:
+    h = generated.shell_hierarchy(n0)
+    best = {1: float("inf"), 2: float("inf")}
+    for _ in range(runs):
+        for threads in best:
+            t = time.perf_counter()
+            mesh = amrstitch.Mesh(h, threads=threads)
+            best[threads] = min(best[threads], time.perf_counter() - t)
+    growth = {}
+    for threads in best:
+        code = (
+            f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
+            f"import bench_mesh, json; print(json.dumps(bench_mesh.rss_growth_mb({n0}, {threads})))"
+        )
+        out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+        growth[threads] = json.loads(out.stdout)
+    print(
+        f"\nshell n0={n0}: {h.num_cells} cells, {mesh.num_explicit_cells} explicit, "
+        f"mesh {mesh.memory_bytes / 1e6:.1f} MB; fastest of {runs} builds per thread count"
+    )
+    print(f"{'threads':>7} {'build s':>8} {'ns/cell':>8} {'speed-up':>8} {'RSS growth MB':>14}")
+    for threads, seconds in best.items():
+        print(
+            f"{threads:>7} {seconds:>8.3f} {seconds * 1e9 / h.num_cells:>8.0f} "
+            f"{best[1] / seconds:>8.2f} {growth[threads]:>14.1f}"
+        )
+
+
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--parallel-only", action="store_true", help="only threads 1 vs 2")
+    parser.add_argument("--n0", type=int, default=64, help="base grid of the generated shell")
+    args = parser.parse_args()
+    if not args.parallel_only:
+        serial_table()
+    parallel_table(args.n0)
+
+
+def serial_table() -> None:
     rows = []
     for name, path in CASES.items():
         rows.append((name, amrstitch.load(path)))

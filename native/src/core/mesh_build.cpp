@@ -3,11 +3,13 @@
 // A level's shell rows (box, then k, then j: the serial order) are cut into tasks of
 // about kTaskCubes cubes. Each task emits its regions, cells and apexes into its own
 // ShellOut; the outputs are appended in task order, so the cell order, every id and
-// hence every image are the same for any thread count. Tasks run in batches, and each
-// batch is appended and freed before the next, so what is in flight is one batch's
-// cells (about kTaskCubes * kTasksPerThread * threads cubes), not a copy of the mesh.
+// hence every image are the same for any thread count. An output is appended and freed
+// as soon as every earlier one is, so what is in flight is a few tasks per thread, not
+// a copy of the mesh. Tasks are planned in batches, so their list stays small too.
 #include <algorithm>
+#include <atomic>
 #include <iterator>
+#include <mutex>
 
 #include "core/mesh.h"
 #include "core/thread_pool.h"
@@ -15,8 +17,8 @@
 namespace amrstitch {
 namespace {
 
-constexpr int64_t kTaskCubes = 2048;    // ~0.5 ms of work: scheduling stays negligible
-constexpr size_t kTasksPerThread = 16;  // per batch: the batch's tail idles < 1/16
+constexpr int64_t kTaskCubes = 1024;    // ~0.3 ms of work: scheduling stays negligible
+constexpr size_t kTasksPerThread = 64;  // per batch: the batch's tail idles < 1/64
 
 }  // namespace
 
@@ -125,6 +127,7 @@ void Mesh::build_level(int l, int threads) {
     bool more = true;
     std::vector<ShellTask> tasks;
     std::vector<ShellOut> outs;
+    std::vector<char> done;
     while (more) {
         tasks.clear();
         while (more && tasks.size() < kTasksPerThread * static_cast<size_t>(workers)) {
@@ -138,18 +141,41 @@ void Mesh::build_level(int l, int threads) {
             tasks.push_back(task);
         }
         outs.assign(tasks.size(), ShellOut{});
-        parallel_for(tasks.size(), workers, [&](size_t t, int) {
-            try {
-                build_task(l, tasks[t], outs[t]);
-            } catch (...) {
-                outs[t].error = std::current_exception();
+        done.assign(tasks.size(), 0);
+        // Finished outputs are appended as soon as all earlier ones are (in task order),
+        // so only the tasks running or waiting for a slower predecessor hold memory. Only
+        // the calling thread appends: the mesh's vectors then grow in one malloc arena,
+        // which reuses what their growth frees.
+        std::mutex mutex;
+        size_t next = 0;
+        std::exception_ptr error;
+        std::atomic<bool> failed{false};
+        auto append_ready = [&] {  // with mutex held
+            for (; next < tasks.size() && done[next] && !error; ++next) {
+                // The error reported is the one a serial build meets first.
+                if (outs[next].error) {
+                    error = outs[next].error;
+                    failed = true;
+                    break;
+                }
+                append(outs[next], l);
             }
-        });
-        // In task order: the error reported is the one a serial build meets first.
-        for (ShellOut& out : outs) {
-            if (out.error) std::rethrow_exception(out.error);
-            append(out, l);
-        }
+        };
+        parallel_for(
+            tasks.size(), workers,
+            [&](size_t t, int worker) {
+                try {
+                    build_task(l, tasks[t], outs[t]);
+                } catch (...) {
+                    outs[t].error = std::current_exception();
+                }
+                std::lock_guard<std::mutex> lock(mutex);
+                done[t] = 1;
+                if (worker == 0) append_ready();
+            },
+            [&] { return failed.load(); });
+        append_ready();  // all workers joined: no lock needed
+        if (error) std::rethrow_exception(error);
     }
 }
 
