@@ -66,14 +66,17 @@ def rss_growth_mb(n0: int, threads: int) -> float:
     return (peak - before) / 1024
 
 
-def parallel_table(n0: int = 64, runs: int = 5) -> None:
+def parallel_table(n0: int = 64, runs: int = 7) -> None:
     h = generated.shell_hierarchy(n0)
     best = {1: float("inf"), 2: float("inf")}
+    cpu = dict(best)  # CPU seconds of the fastest build: the work done, on all threads
     for _ in range(runs):
         for threads in best:
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             mesh = amrstitch.Mesh(h, threads=threads)
-            best[threads] = min(best[threads], time.perf_counter() - t)
+            seconds = time.perf_counter() - t
+            if seconds < best[threads]:
+                best[threads], cpu[threads] = seconds, time.process_time() - c
     growth = {}
     for threads in best:
         code = (
@@ -86,11 +89,15 @@ def parallel_table(n0: int = 64, runs: int = 5) -> None:
         f"\nshell n0={n0}: {h.num_cells} cells, {mesh.num_explicit_cells} explicit, "
         f"mesh {mesh.memory_bytes / 1e6:.1f} MB; fastest of {runs} builds per thread count"
     )
-    print(f"{'threads':>7} {'build s':>8} {'ns/cell':>8} {'speed-up':>8} {'RSS growth MB':>14}")
+    print(
+        f"{'threads':>7} {'build s':>8} {'cpu s':>6} {'ns/cell':>8} {'speed-up':>8} "
+        f"{'RSS growth MB':>14}"
+    )
     for threads, seconds in best.items():
         print(
-            f"{threads:>7} {seconds:>8.3f} {seconds * 1e9 / h.num_cells:>8.0f} "
-            f"{best[1] / seconds:>8.2f} {growth[threads]:>14.1f}"
+            f"{threads:>7} {seconds:>8.3f} {cpu[threads]:>6.3f} "
+            f"{seconds * 1e9 / h.num_cells:>8.0f} {best[1] / seconds:>8.2f} "
+            f"{growth[threads]:>14.2f}"
         )
 
 

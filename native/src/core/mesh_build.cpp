@@ -147,16 +147,17 @@ void Mesh::build_level(int l, int threads) {
         // the calling thread appends: the mesh's vectors then grow in one malloc arena,
         // which reuses what their growth frees.
         std::mutex mutex;
-        size_t next = 0;
+        size_t ready = 0, next = 0;  // done[0, ready) is all set; outs[0, next) appended
         std::exception_ptr error;
         std::atomic<bool> failed{false};
-        auto append_ready = [&] {  // with mutex held
-            for (; next < tasks.size() && done[next] && !error; ++next) {
+        // outs[0, upto) are finished; called by the calling thread (worker 0) only.
+        auto append_ready = [&](size_t upto) {
+            for (; next < upto; ++next) {
                 // The error reported is the one a serial build meets first.
                 if (outs[next].error) {
                     error = outs[next].error;
                     failed = true;
-                    break;
+                    return;
                 }
                 append(outs[next], l);
             }
@@ -164,17 +165,28 @@ void Mesh::build_level(int l, int threads) {
         parallel_for(
             tasks.size(), workers,
             [&](size_t t, int worker) {
+                // Built in a local: neighbouring outs[] share cache lines, and two workers
+                // growing them side by side would keep stealing those lines from each other.
+                ShellOut out;
                 try {
-                    build_task(l, tasks[t], outs[t]);
+                    build_task(l, tasks[t], out);
                 } catch (...) {
-                    outs[t].error = std::current_exception();
+                    out.error = std::current_exception();
                 }
-                std::lock_guard<std::mutex> lock(mutex);
-                done[t] = 1;
-                if (worker == 0) append_ready();
+                outs[t] = std::move(out);
+                size_t upto;
+                {
+                    std::lock_guard<std::mutex> lock(mutex);
+                    done[t] = 1;
+                    while (ready < tasks.size() && done[ready]) ++ready;
+                    upto = ready;
+                }
+                // Outside the lock: a growing mesh vector copies itself, and the other
+                // workers must not wait for that.
+                if (worker == 0 && !error) append_ready(upto);
             },
             [&] { return failed.load(); });
-        append_ready();  // all workers joined: no lock needed
+        if (!error) append_ready(ready);  // all workers joined
         if (error) std::rethrow_exception(error);
     }
 }
