@@ -19,8 +19,20 @@ import generated  # noqa: E402
 THREADS = (2, 3)  # 3: splits that do not divide evenly
 
 
+def scattered_r4():
+    """125 small ratio-4 boxes: split (folded) stitch cubes in many tasks of level 1."""
+    boxes = [
+        (1, *amr_cases.scaled(4, (i, j, k), (i + 1, j + 1, k + 1)))
+        for i in range(2, 22, 4)
+        for j in range(2, 22, 4)
+        for k in range(2, 22, 4)
+    ]
+    return amr_cases.build(boxes, [4], n0=24)
+
+
 def hierarchies():
     cases = {name: lambda name=name: amr_cases.case(name) for name in amr_cases.CASES}
+    cases["scattered_r4"] = scattered_r4
     # Many boxes and about 26k explicit cells: several tasks and batches per level.
     cases["shell_n0=32"] = lambda: generated.shell_hierarchy(32)
     cases.update({name: lambda p=p: amrstitch.load(p) for name, p in DATASETS.items()})
@@ -68,6 +80,25 @@ def test_same_images_every_pass(serial, threads):
     for a, b in zip(want, got, strict=True):
         assert np.array_equal(a, b)
     assert np.any(want[-1][..., 3] > 0)  # the picture shows the data
+
+
+def test_split_pieces_use_their_own_cubes_apex():
+    # Not a comparison with threads=1 (both run the same task code): apex ids are per
+    # task until appended, so a wrong offset would hand a piece another cube's apex.
+    mesh = amrstitch.Mesh(scattered_r4(), threads=2)
+    assert mesh.cell_counts()["folded_cubes_split"] > 100
+    pos, info = mesh._explicit_cell_arrays()
+    split = info[:, 2] == 1
+    cubes = {}
+    for p, key in zip(pos[split], map(tuple, info[split][:, [0, 4, 5, 6]]), strict=True):
+        cubes.setdefault(key, []).append(p)
+    for pieces in cubes.values():
+        apex = pieces[0][4]
+        base = np.concatenate([p[:4] for p in pieces])
+        assert all(np.array_equal(p[4:], np.broadcast_to(apex, (4, 3))) for p in pieces)
+        assert np.all(apex > base.min(axis=0)) and np.all(apex < base.max(axis=0))
+    apexes = {tuple(pieces[0][4]) for pieces in cubes.values()}
+    assert len(apexes) == len(cubes)
 
 
 def test_threads_out_of_range():
