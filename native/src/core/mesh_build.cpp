@@ -17,8 +17,8 @@
 namespace amrstitch {
 namespace {
 
-constexpr int64_t kTaskCubes = 1024;    // ~0.3 ms of work: scheduling stays negligible
-constexpr size_t kTasksPerThread = 64;  // per batch: the batch's tail idles < 1/64
+constexpr int64_t kTaskCubes = 1024;     // ~0.3 ms of work: scheduling stays negligible
+constexpr size_t kTasksPerThread = 512;  // per batch: few thread starts, a short tail
 
 }  // namespace
 
