@@ -134,6 +134,29 @@ TEST(Threads, CancelFromAnotherThreadStopsThePass) {
     EXPECT_TRUE(r.render_pass(r.num_passes() - 1, &fresh).complete);
 }
 
+// The mesh build splits each level's shell rows into tasks on several threads; the
+// cells, their order and every corner must equal the serial build's.
+TEST(Threads, MeshBuiltOnFourThreadsEqualsOneThread) {
+    const auto h = two_levels();
+    const Mesh serial(h, -1, 1), parallel(h, -1, 4);
+    ASSERT_EQ(serial.explicit_cells().size(), parallel.explicit_cells().size());
+    ASSERT_EQ(serial.regular_regions().size(), parallel.regular_regions().size());
+    for (size_t i = 0; i < serial.explicit_cells().size(); ++i) {
+        const ExplicitCell& a = serial.explicit_cells()[i];
+        const ExplicitCell& b = parallel.explicit_cells()[i];
+        ASSERT_EQ(a.cube, b.cube) << "cell " << i;
+        ASSERT_EQ(a.level, b.level) << "cell " << i;
+        ASSERT_EQ(a.shape, b.shape) << "cell " << i;
+        ASSERT_EQ(a.apex, b.apex) << "cell " << i;
+        const CellCorners ca = serial.corners(a), cb = parallel.corners(b);
+        ASSERT_EQ(ca.position, cb.position) << "cell " << i;
+        ASSERT_EQ(ca.value, cb.value) << "cell " << i;
+    }
+    for (size_t r = 0; r < serial.regular_regions().size(); ++r)
+        EXPECT_EQ(serial.regular_regions()[r].holes.size(),
+                  parallel.regular_regions()[r].holes.size());
+}
+
 TEST(Threads, ConcurrentFirstSampleOfTheMesh) {
     const auto h = two_levels();
     const Mesh serial_mesh(h, -1), shared_mesh(h, -1);
