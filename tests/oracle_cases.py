@@ -11,19 +11,18 @@ Tolerance of a comparison renderer vs oracle (max over pixels and channels):
   cell diagonal / samples) is no longer than the oracle's, so its error is of the same
   size: the factor 4 is 2 (both errors) times 2 (safety for the leading-order estimate).
 - 2e-6: the renderer's float32 output.
-- allowance: what today's renderer may differ from the true interpolant by for reasons
-  other than sampling, stated per scene:
-  * FACES: the renderer enters and leaves general cells through faces split into two
-    triangles, not through the interpolant's bilinear faces (issue 12 item 1): in the
-    thin slivers between the two it samples a neighbour's trilinear map (clamped), or
-    at the mesh's outer boundary a sliver that is not in the mesh at all. Measured today
-    (exact mapping, 32 samples per cell) at most 1.3e-4 on the generated layouts; the
-    allowance below is about 1.5x the measured value. TIGHTEN these (to ~0) when exact
-    bilinear faces land (branch `renderer`).
+- allowance: what the renderer may differ from the true interpolant by for reasons other
+  than sampling, stated per scene. Since exact faces became the default (the renderer
+  meets stitch and border cells at the interpolant's bilinear faces) there is none for
+  geometry; what is left (measured by `python tests/measure_allowances.py`, which prints
+  each view's difference beyond its sampling tolerance):
   * LINEAR: mapping="linear" interpolates the cube parameters linearly between entry and
     exit (the paper's approximation), which is not the interpolant inside non-affine
-    (stitch) cells: measured up to 7.6e-4 on the generated layouts. In regular regions
-    and dual blocks it is exact, so on plt2_F (only dual hexahedra) it gets no allowance.
+    (stitch) cells: measured up to 7.0e-4 beyond the sampling tolerance on the generated
+    layouts. In regular regions and dual blocks it is exact, so on plt2_F (only dual
+    hexahedra) it gets no allowance.
+  * PASSES: the bottom-up pass that shows the finest level alone exceeds the sampling
+    tolerance by 7.6e-6 on mixed_2_4 (every other pass, weighted or not, by nothing).
 """
 
 from __future__ import annotations
@@ -44,19 +43,8 @@ if not DATA.exists():
     DATA = Path("/work/shared/data")
 
 FLOAT32 = 2e-6
-# FACES allowance per generated layout (measured max times about 1.5; see the module
-# docstring). TIGHTEN all three constants when exact bilinear faces land.
-FACES = {
-    "lshape_r2": 3e-5,
-    "lshape_r3": 1.7e-4,
-    "lshape_r4": 2e-4,
-    "mixed_2_4": 5e-5,
-    "touching": 5e-5,
-    "boundary": 5e-5,
-    "deep": 5e-5,
-}
-LINEAR = 1.5e-3  # mapping="linear" in stitch cells (measured at most 9.8e-4)
-PASSES = 1.8e-4  # mixed_2_4's progressive passes and level weights (measured 1.2e-4)
+LINEAR = 1.05e-3  # mapping="linear" in stitch cells (measured at most 7.0e-4 beyond)
+PASSES = 1.5e-5  # mixed_2_4's bottom-up pass 0 (measured 7.6e-6 beyond)
 
 RAMP = [[1.0, 0.1, 0.0, 0.05], [0.2, 1.0, 0.1, 0.3], [0.0, 0.2, 1.0, 0.6]]
 
@@ -185,15 +173,14 @@ FRAME3 = "amrclaw/euler_3d_radial_r22/fort.q0003"
 # Golden images (tests/golden/*.exr, written by tests/golden/regenerate.py): a few
 # datasets, views, transfer functions and settings, each also compared with the oracle.
 GOLDEN = {
-    "amrclaw_frame3_log": View(FRAME3, scale="log", allowance=3e-4),
-    "plt_eb_3d": View("amrex/plt_eb_3d", direction=(1.3, -1.7, 1.2), allowance=3e-4),
+    "amrclaw_frame3_log": View(FRAME3, scale="log"),
+    "plt_eb_3d": View("amrex/plt_eb_3d", direction=(1.3, -1.7, 1.2)),
     "plt2_F_pass1": View("amrex/plt2_F", pass_index=1),
     "mixed_2_4_weights": View(
         "mixed_2_4",
         level_opacity=(0.4, 1.6, 0.7),
         level_saturation=(0.2, 1.0, 3.0),
-        allowance=PASSES,
     ),
-    # Level 1 alone at ratio 4: 3.3e-4 in 4 of 576 pixels today (faces; tighten).
-    "lshape_r4_bottom_up": View("lshape_r4", order="bottom-up", pass_index=0, allowance=5e-4),
+    # Level 1 alone at ratio 4 (the triangle split was off by 3.3e-4 in 4 of 576 pixels).
+    "lshape_r4_bottom_up": View("lshape_r4", order="bottom-up", pass_index=0),
 }

@@ -183,9 +183,10 @@ def test_length_inside_rendered_volume_is_length_inside_mesh(name):
             assert np.abs(tri_len - length.reshape(rendered.shape)).max() > 1e-3
 
 
-def test_exact_faces_chain_on_the_watertightness_cases():
-    """Every pass of every order chains with exact faces too, also for rays along the
-    lattice planes (through edges and vertices of the stitch cells)."""
+def test_triangle_split_chains_on_the_watertightness_cases():
+    """The faster knob, faces="triangles", still chains in every pass of every order on
+    layouts whose fine boxes stay inside the coarse dual box, also for rays along the
+    lattice planes (exact faces, the default, are checked in test_render_watertight)."""
     from test_render_cases import constant_tf, dual_box
     from test_render_watertight import HIERARCHIES, cameras
 
@@ -196,6 +197,32 @@ def test_exact_faces_chain_on_the_watertightness_cases():
         for cname, cam in cameras(*dual_box(h)).items():
             for order in ("top-down", "bottom-up"):
                 for p in amrstitch.render(
-                    mesh, cam, tf, order=order, faces="exact", check_watertight=True
+                    mesh, cam, tf, order=order, faces="triangles", check_watertight=True
                 ):
                     assert p.stats["unchained_pixels"] == 0, (name, cname, order, p.levels)
+
+
+def test_chain_check_sees_the_outer_boundary():
+    """The chain check of a complete pass covers the mesh's true outer boundary: where
+    fine boxes reach past the coarse dual box, the triangle split leaves gaps and
+    overhangs against the bilinear faces, and the check reports those pixels; exact
+    faces give none. A chain that ends at the ray's own limit (a depth) is no crack."""
+    from test_render_cases import dual_box
+    from test_render_watertight import cameras as lattice_cameras
+
+    h = layout("boundary")
+    mesh = amrstitch.Mesh(h)
+    tf = amrstitch.TransferFunction(np.array([[1.0, 1.0, 1.0, 0.3]] * 2), -100.0, 100.0)
+    flagged = 0
+    for cname, cam in lattice_cameras(*dual_box(h), size=24).items():
+        exact = amrstitch.render_image(mesh, cam, tf, check_watertight=True)
+        assert exact.stats["unchained_pixels"] == 0, cname
+        tri = amrstitch.render_image(mesh, cam, tf, faces="triangles", check_watertight=True)
+        flagged += tri.stats["unchained_pixels"]
+        o, _, _ = rays(cam)
+        lo, hi = amr_cases.dual_domain(h)
+        mid_t = np.linalg.norm((lo + hi) / 2 - o, axis=1).reshape(cam.height, cam.width)
+        cut = amrstitch.render_image(mesh, cam, tf, depth=mid_t, check_watertight=True)
+        assert cut.stats["unchained_pixels"] == 0, cname
+        assert (cut.image[..., 3] < exact.image[..., 3] - 1e-3).any()  # the depth did cut
+    assert flagged > 0  # 10 pixels over the 6 views when this test was written

@@ -3,8 +3,8 @@
 Every render path is compared with the oracle, which ray-marches the interpolant
 (``Mesh.sample``, or an analytic field) with fine midpoint steps and composites front to
 back in NumPy. Tolerances: see tests/oracle_cases.py (4x the oracle's Richardson error
-estimate, plus a stated allowance for today's triangle-split faces and for the linear
-mapping, plus float32 rounding).
+estimate, plus a stated allowance for the linear mapping and one partial pass, plus
+float32 rounding; the faces, exact by default, need none).
 """
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ import numpy as np
 import oracle
 import pytest
 from oracle_cases import (
-    FACES,
     FLOAT32,
     LINEAR,
     PASSES,
@@ -141,7 +140,7 @@ def test_oracle_converges_at_second_order():
 @pytest.mark.parametrize("name", CASES)
 @pytest.mark.parametrize("mapping", ["exact", "linear"])
 def test_generated_layout_matches_oracle(name, mapping):
-    allowance = FACES[name] + (LINEAR if mapping == "linear" else 0.0)
+    allowance = LINEAR if mapping == "linear" else 0.0
     v = View(name, mapping=mapping, allowance=allowance)
     diff, tol, r = compare(v)
     assert diff <= tol, (name, mapping, diff, tol)
@@ -157,7 +156,7 @@ def test_generated_layout_matches_oracle(name, mapping):
 
 
 def test_background_is_composited_behind_the_volume():
-    v = View("lshape_r2", background=(0.2, 0.3, 0.4, 1.0), allowance=FACES["lshape_r2"])
+    v = View("lshape_r2", background=(0.2, 0.3, 0.4, 1.0))
     diff, tol, _ = compare(v)
     assert diff <= tol, (diff, tol)
 
@@ -170,7 +169,7 @@ def test_background_is_composited_behind_the_volume():
 )
 def test_each_progressive_pass_matches_oracle(order, index):
     # mixed_2_4 has three levels; pass 2 of either order is the complete image (above).
-    # Bottom-up pass 1 differs by up to 1.2e-4 today: allowance PASSES (faces, as above).
+    # Bottom-up pass 0 (the finest level alone) needs PASSES (oracle_cases.py).
     v = View("mixed_2_4", order=order, pass_index=index, allowance=PASSES)
     diff, tol, r = compare(v)
     assert diff <= tol, (order, index, diff, tol)
@@ -188,7 +187,6 @@ def test_level_weights_match_oracle(order, index):
         pass_index=index,
         level_opacity=(0.4, 1.6, 0.7),
         level_saturation=(0.2, 1.0, 3.0),
-        allowance=PASSES,
     )
     diff, tol, _ = compare(v)
     assert diff <= tol, (order, index, diff, tol)
@@ -213,11 +211,6 @@ def _axis_view(name: str, axis: int, size: int = 32):
     return h, (lo, hi), cam, tf
 
 
-# Triangle-split faces today (measured 6.7e-6, 3.4e-6 and 1.8e-6 on these views);
-# tighten when exact faces land. A 1-iteration Newton solve errs by 2e-5 to 5e-5 here.
-EXACT_FACES = 1e-5
-
-
 @pytest.mark.parametrize("name, axis", [("mixed_2_4", 0), ("mixed_2_4", 1), ("lshape_r3", 2)])
 def test_exact_mapping_reproduces_a_linear_field(name, axis):
     # A field linear in x, y, z is reproduced exactly by the interpolant in every cell
@@ -228,7 +221,10 @@ def test_exact_mapping_reproduces_a_linear_field(name, axis):
     img = amrstitch.render_image(
         amrstitch.Mesh(h), cam, tf, samples_per_cell=64, mapping="exact"
     ).image
-    tol = 4 * ref.error.max() + EXACT_FACES + FLOAT32
+    # No allowance: with exact faces the differences are 1.7e-7 to 7.5e-7 against a
+    # sampling tolerance of 2.4e-6 to 3.7e-6 (the triangle split was off by up to 6.7e-6;
+    # a 1-iteration Newton solve errs by 2e-5 to 5e-5 here).
+    tol = 4 * ref.error.max() + FLOAT32
     diff = np.abs(img - ref.image).max()
     assert diff <= tol, (name, axis, diff, tol)
 
@@ -257,10 +253,10 @@ def test_riemann_sums_converge_at_second_order(name, axis):
 FRAME3 = "amrclaw/euler_3d_radial_r22/fort.q0003"
 SHARED = [
     # Stitch cells and dual blocks of a real AMRClaw run; fine boxes at the domain
-    # boundary (outer faces of the sliver are triangle-split today: allowance).
-    View(FRAME3, allowance=3e-4, note="amrclaw frame 3"),
-    View(FRAME3, scale="log", allowance=3e-4, note="log scale"),
-    View(FRAME3, order="bottom-up", pass_index=0, allowance=3e-4),
+    # boundary, whose outer faces the triangle split misplaced (it needed 3e-4).
+    View(FRAME3, note="amrclaw frame 3"),
+    View(FRAME3, scale="log", note="log scale"),
+    View(FRAME3, order="bottom-up", pass_index=0),
     # Every level covers the whole domain: only dual hexahedra (regular regions and dual
     # blocks), where both mappings are exact: no allowance.
     View("amrex/plt2_F"),
@@ -268,7 +264,7 @@ SHARED = [
     View("amrex/plt2_F", order="top-down", pass_index=1),
     # (1.3, -1.7, 1.1) sends one ray of 24x24 through a corner of the mesh for 6e-5,
     # less than an oracle step (oracle.py: such a sliver can be missed); look past it.
-    View("amrex/plt_eb_3d", direction=(1.3, -1.7, 1.2), allowance=3e-4),
+    View("amrex/plt_eb_3d", direction=(1.3, -1.7, 1.2)),
 ]
 
 
@@ -305,7 +301,7 @@ def test_depth_limit_matches_oracle():
         mesh(v.data), cam, tf, samples_per_cell=v.samples, mapping="exact", depth=depth
     ).image
     full = amrstitch.render_image(mesh(v.data), cam, tf, samples_per_cell=v.samples).image
-    tol = 4 * ref.error.max() + PASSES + FLOAT32
+    tol = 4 * ref.error.max() + FLOAT32
     diff = np.abs(img - ref.image).max()
     assert diff <= tol, (diff, tol)
     assert np.abs(img - full).max() > 100 * tol  # the limit matters in this view
@@ -327,6 +323,6 @@ def test_clip_box_matches_oracle():
         mesh(v.data), cam, tf, samples_per_cell=v.samples, mapping="exact",
         clip=(tuple(box[0]), tuple(box[1])),
     ).image  # fmt: skip
-    tol = 4 * ref.error.max() + PASSES + FLOAT32
+    tol = 4 * ref.error.max() + FLOAT32
     diff = np.abs(img - ref.image).max()
     assert diff <= tol, (diff, tol)

@@ -348,6 +348,36 @@ TEST(IntersectCell, NeighboursSharingAFaceAgreeBitForBit) {
 
 __extension__ typedef __int128 Int128;
 
+// Two stitch cells of a ratio-4 layout (frame units, vertex ids as the mesh numbers
+// them) sharing the bilinear face P Q G R, whose edge P R runs nearly along the ray and
+// whose edge R G the ray meets. The patch's only crossing is at that edge; its two
+// triangles put a crossing 1.3 cells further on, where the patch is not (the first
+// exact-face renderer took that t: cell 710 got a 3.2-long segment, 709 an inverted
+// one). The truth comes from an independent Newton solve of ray against patch.
+TEST(IntersectCell, ExactFacesPlaceAnEdgeCrossingOnThePatch) {
+    const Vec3 P{18, 6, 10}, Q{18, 10, 10}, R{18, 6, 14};
+    const Vec3 F{16.5, 8.5, 12.5}, G{17.5, 8.5, 12.5}, H{18.5, 8.5, 12.5};
+    const Cell c709 =
+        with_ids({P, P, Q, Q, R, R, F, G}, {140, 140, 148, 148, 204, 204, 1664, 1665});
+    const Cell c710 =
+        with_ids({P, P, Q, Q, R, R, G, H}, {140, 140, 148, 148, 204, 204, 1665, 1666});
+    const Ray r =
+        make_ray({16, 16, 100}, {0.021309024052432912, -0.10654512026216445, -0.99407950529233524});
+    auto length = [&](const Cell& c) {
+        const CellGeometry g = c.geometry();
+        CellHit hits[6];
+        const int n = intersect_cell(r, g, triangulate_cell(g, true), hits);
+        double len = 0;
+        for (int k = 0; k < n; ++k) {
+            EXPECT_GT(hits[k].t1 - hits[k].t0, -1e-9);
+            len += std::max(0.0, hits[k].t1 - hits[k].t0);
+        }
+        return len;
+    };
+    EXPECT_NEAR(length(c709), 88.854876350 - 86.955981145, 1e-8);
+    EXPECT_NEAR(length(c710), 0.0, 1e-8);
+}
+
 // Exact sign of a.x * b.y - a.y * b.x for integer coordinates below 2^52.
 int exact_cross_sign(int64_t ax, int64_t ay, int64_t bx, int64_t by) {
     const Int128 d = static_cast<Int128>(ax) * by - static_cast<Int128>(ay) * bx;

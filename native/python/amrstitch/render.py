@@ -133,7 +133,7 @@ def render_settings(
     order: OrderName = "top-down",
     samples_per_cell: int = 2,
     mapping: MappingName = "linear",
-    faces: FacesName = "triangles",
+    faces: FacesName = "exact",
     quality: Literal["reference"] | None = None,
     threads: int = 0,
     background: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
@@ -178,7 +178,7 @@ def render(
     order: OrderName = "top-down",
     samples_per_cell: int = 2,
     mapping: MappingName = "linear",
-    faces: FacesName = "triangles",
+    faces: FacesName = "exact",
     quality: Literal["reference"] | None = None,
     threads: int = 0,
     control: RenderControl | None = None,
@@ -197,10 +197,12 @@ def render(
     the finest j+1 levels. The last pass of both orders is the complete image.
     level_opacity / level_saturation: per-level weights on the base transfer function
     (missing levels: 1). mapping: "linear" (paper) or "exact" (inverse trilinear map).
-    faces: "triangles" (default) splits each face of a stitch or border cell into two
-    triangles (the paper's approximation); "exact" meets those cells at the bilinear
-    patches the interpolant has, so the image is the interpolant's (bench/TRADEOFF.md
-    has the cost and the error of both).
+    faces: "exact" (default) meets stitch and border cells at the bilinear patches the
+    interpolant has, so the image is the interpolant's; "triangles" splits each face
+    into two triangles (the paper's approximation: a few per cent faster, off by the
+    slivers between patch and triangles; bench/TRADEOFF.md has the cost and error of
+    both). With "triangles", check_watertight also reports the pixels whose rays meet
+    those slivers at the mesh's outer boundary (there the split leaves gaps or overhangs).
     quality="reference" means samples_per_cell=REFERENCE_SAMPLES, mapping="exact" and
     faces="exact".
     threads=0 uses every core. background: premultiplied RGBA behind the volume.

@@ -22,14 +22,39 @@ bool inside_dual(const Hierarchy& h, int level, const Vec3& p) {
     return true;
 }
 
+namespace {
+Vec3 at(const Ray& ray, double t) {
+    return {ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1], ray.o[2] + t * ray.d[2]};
+}
+}  // namespace
+
+bool ChainCheck::gap_is_crack(const Ray& ray, double t0, double t1, int level,
+                              bool complete) const {
+    const Vec3 p = at(ray, 0.5 * (t0 + t1));
+    return complete ? mesh_->holds(p) : inside_dual(*h_, level, p);
+}
+
+// A chain may end at the ray's own limits (near and far plane, depth, clip range); any
+// other end must be the mesh's outer boundary, so the point `step` past it (in the
+// direction away from the chain) lies outside the mesh.
+bool ChainCheck::end_is_crack(const Ray& ray, double t, double step) const {
+    const double lo = std::max(ray.tmin, ray.cut0), hi = std::min(ray.tmax, ray.cut1);
+    // Frame units are finest cells: 1e-6 of one is far above rounding of t, far below
+    // any cell.
+    const double slack = 1e-9 * (1.0 + std::fabs(t));
+    if (t <= lo + slack || t >= hi - slack) return false;
+    return mesh_->holds(at(ray, t + step));
+}
+
 // Every segment is an edge t0 -> t1 between t values; they chain iff every t value is
 // entered as often as it is left, except the first start and the last end. This accepts
 // links of zero or inverted length at grazed edges (their t values come bit-identical
 // from the neighbours) in any order. An unbalanced pair "end, then start" is a gap, a
-// crack only when it lies inside the dual box that the pass must tile; any other
-// imbalance is an overlap.
-bool ChainCheck::chained(const Segment* b, const Segment* e, const Ray& ray, int level) {
-    if (e - b < 2) return true;
+// crack where the pass must tile (gap_is_crack); any other imbalance is an overlap.
+bool ChainCheck::chained(const Segment* b, const Segment* e, const Ray& ray, int level,
+                         bool complete) {
+    constexpr double kStep = 1e-6;
+    if (e == b) return true;
     // The common case: no links, and sorted segments meet end to start exactly.
     bool links = b->flags != 0;
     bool meet = true;
@@ -37,7 +62,10 @@ bool ChainCheck::chained(const Segment* b, const Segment* e, const Ray& ray, int
         links |= s->flags != 0;
         meet &= s[-1].t1 == s->t0;
     }
-    if (meet && !links) return true;
+    if (meet && !links) {
+        return !complete ||
+               (!end_is_crack(ray, b->t0, -kStep) && !end_is_crack(ray, e[-1].t1, kStep));
+    }
     auto& nodes = nodes_;
     nodes.clear();
     if (links) {
@@ -95,16 +123,16 @@ bool ChainCheck::chained(const Segment* b, const Segment* e, const Ray& ray, int
             return false;  // two starts or two ends in a row: overlap
         } else if (bal == -1) {
             // prev was an end at prev_t: a gap up to t.
-            const double tm = 0.5 * (prev_t + t);
-            const Vec3 p{ray.o[0] + tm * ray.d[0], ray.o[1] + tm * ray.d[1],
-                         ray.o[2] + tm * ray.d[2]};
-            if (inside_dual(*h_, level, p)) return false;
+            if (gap_is_crack(ray, prev_t, t, level, complete)) return false;
         }
+        if (!seen && complete && end_is_crack(ray, t, -kStep)) return false;
         seen = true;
         prev = bal;
         prev_t = t;
     }
-    return !seen || prev == 1;
+    if (!seen) return true;
+    if (prev != 1) return false;
+    return !complete || !end_is_crack(ray, prev_t, kStep);
 }
 
 }  // namespace amrstitch

@@ -374,14 +374,13 @@ bool Mesh::regular_cube(int l, const Index3& c, int& box) const {
 
 // Searches the explicit cells of level l near p. Returns the number of cells holding p
 // (stops at the first unless count_all) and writes the value of the first.
-int Mesh::locate_explicit(int l, const Vec3& p, double* value, bool count_all) const {
+int Mesh::locate_explicit(int l, const Vec3& p, double* value, bool count_all, double tol) const {
     Index3 c0;
     Vec3 t0;
     lattice_position(l, p, c0, t0);
     const std::vector<CellKey>& keys = lookup(l);
     const int r = search_radius_[static_cast<size_t>(l)];
     int found = 0;
-    constexpr double kTol = 1e-10;
     for (int64_t k = c0[2] - r; k <= c0[2] + r; ++k)
         for (int64_t j = c0[1] - r; j <= c0[1] + r; ++j)
             for (int64_t i = c0[0] - r; i <= c0[0] + r; ++i) {
@@ -395,7 +394,7 @@ int Mesh::locate_explicit(int l, const Vec3& p, double* value, bool count_all) c
                 for (; it != keys.end() && it->cube == key; ++it) {
                     const CellCorners cc = corners(cells_[it->cell]);
                     Vec3 t{0.5, 0.5, 0.5};
-                    if (!locate_in_cell(cc.position, p, t, kTol)) continue;
+                    if (!locate_in_cell(cc.position, p, t, tol)) continue;
                     if (found == 0 && value) {
                         for (double& x : t) x = std::min(1.0, std::max(0.0, x));
                         *value = trilinear_value(cc.value, t);
@@ -467,6 +466,19 @@ double Mesh::sample(const Vec3& p, int* level) const {
     }
     if (level) *level = -1;
     return std::numeric_limits<double>::quiet_NaN();
+}
+
+bool Mesh::holds(const Vec3& p) const {
+    if (far_outside(p)) return false;
+    for (int l = max_level_; l >= 0; --l) {
+        Index3 c;
+        Vec3 t;
+        lattice_position(l, p, c, t);
+        int box = -1;
+        if (regular_cube(l, c, box)) return true;
+        if (locate_explicit(l, p, nullptr, false, -1e-9) > 0) return true;
+    }
+    return false;
 }
 
 int Mesh::containing_cells(const Vec3& p) const {

@@ -112,6 +112,11 @@ class Mesh {
     double sample(const Vec3& p, int* level = nullptr) const;
     // Number of complete-mesh cells containing p (1 inside the tiling, 0 outside).
     int containing_cells(const Vec3& p) const;
+    // Is p inside the complete mesh, decided as the renderer's rules decide boundaries
+    // (regular cubes half-open, like rule 1's slabs) or, in explicit cells, only strictly
+    // inside (1e-9 of the parameter cube)? A point just past a chain's end that this
+    // holds is a crack. Used by the chain check; thread-safe.
+    bool holds(const Vec3& p) const;
 
     CellCounts counts() const;  // complete mesh only
     double volume() const;      // complete mesh only, in frame units (world: * scale^3)
@@ -187,7 +192,9 @@ class Mesh {
     bool relative_cube(int l, const Index3& c, std::array<int32_t, 3>& out) const;
     const std::vector<CellKey>& lookup(int l) const;
     bool regular_cube(int l, const Index3& c, int& box) const;
-    int locate_explicit(int l, const Vec3& p, double* value, bool count_all) const;
+    // tol: parameter slack of the cell test (negative: strictly inside).
+    int locate_explicit(int l, const Vec3& p, double* value, bool count_all,
+                        double tol = 1e-10) const;
     // Lattice cube c of level l holding frame point p, and p's parameters t in it.
     void lattice_position(int l, const Vec3& p, Index3& c, Vec3& t) const;
 

@@ -144,21 +144,69 @@ PatchRoot patch_point(const Sheared* p, double u, double scale) {
     return r;
 }
 
+// Does the (perturbed) ray meet the patch at this root: +1 yes, -1 no, 0 undecided.
+// Clearly inside or outside [0, 1]^2 the margin says it. Within `edge` of a boundary
+// edge, the root moves across that edge as the ray moves across the edge's line, so the
+// ray's side of the edge (the exact, perturbed edge sign that every face sharing the
+// edge uses) decides: the root counts when the ray is on the side where the patch
+// continues from the edge (the projected tangent pointing into the patch).
+int root_side(const Sheared* p, const uint32_t* id, const CellTriangles::Quad& q, EdgeCache& edges,
+              const PatchRoot& root, double edge) {
+    if (!root.ok) return 0;
+    if (root.margin > edge) return 1;
+    if (root.margin < -edge) return -1;
+    const double u = std::min(1.0, std::max(0.0, root.u));
+    const double w = std::min(1.0, std::max(0.0, root.v));
+    // Edges as (from, to, distance of the root from the edge, tangent into the patch).
+    const double du[2] = {(1 - w) * (p[1].x - p[0].x) + w * (p[2].x - p[3].x),
+                          (1 - w) * (p[1].y - p[0].y) + w * (p[2].y - p[3].y)};
+    const double dv[2] = {(1 - u) * (p[3].x - p[0].x) + u * (p[2].x - p[1].x),
+                          (1 - u) * (p[3].y - p[0].y) + u * (p[2].y - p[1].y)};
+    struct Edge {
+        int a, b;
+        double dist, tx, ty;
+    };
+    const Edge e[4] = {{0, 1, root.v, dv[0], dv[1]},
+                       {3, 2, 1 - root.v, -dv[0], -dv[1]},
+                       {0, 3, root.u, du[0], du[1]},
+                       {1, 2, 1 - root.u, -du[0], -du[1]}};
+    for (const Edge& k : e) {
+        if (std::fabs(k.dist) > edge) continue;
+        int a = k.a, b = k.b;
+        if (id[q.q[a]] > id[q.q[b]]) std::swap(a, b);  // the edge's canonical direction
+        double value;
+        const int ray_side = edges.get(q.q[a], q.q[b], value);
+        const double ex = p[b].x - p[a].x, ey = p[b].y - p[a].y;
+        const double patch = ex * k.ty - ey * k.tx;
+        if (ray_side == 0 ||
+            !(std::fabs(patch) > 1e-12 * (std::fabs(ex * k.ty) + std::fabs(ey * k.tx))))
+            return 0;
+        if ((patch > 0) != (ray_side > 0)) return -1;
+    }
+    return 1;
+}
+
 // The hits of the ray with one bilinear face. `winding` is the exact winding number of
 // the face's projected boundary around the ray, +1 when it faces the ray (entry).
-void bilinear_face(const Sheared* v, const CellTriangles::Quad& q, const Hit* tri_hits,
-                   int tri_count, Hit* hits, int& n) {
+void bilinear_face(const Sheared* v, const uint32_t* id, EdgeCache& edges,
+                   const CellTriangles::Quad& q, const Hit* tri_hits, int tri_count, Hit* hits,
+                   int& n) {
     int winding = 0;
     for (int i = 0; i < tri_count; ++i) winding += tri_hits[i].front ? 1 : -1;
-    // Where the ray passes within rounding of the patch's boundary (its straight edges,
-    // shared with the neighbour faces and with the face's two triangles), or runs along
-    // the patch (in one of its ruled lines, or edge-on), the quadratic is ill-posed:
-    // the triangles that the exact predicates chose give the hits there, on the edge,
-    // with rule 1's plane t where the edge lies in a lattice plane.
+    // Where the ray runs along the patch (in one of its ruled lines, or edge-on) the
+    // quadratic is ill-posed: the triangles that the exact predicates chose give the
+    // hits there. Where a root lies within rounding of the patch's boundary (its
+    // straight edges, shared with the neighbour faces) the quadratic still places it,
+    // and whether it counts is a tie that the edge's exact sign breaks (root_side), so
+    // the neighbour faces across that edge decide alike. The triangles' own t is never
+    // used for such a root: for a ray nearly parallel to the patch, or in the plane of
+    // one of its triangles, it can lie cells away from the patch.
     auto use_triangles = [&]() {
         for (int i = 0; i < tri_count; ++i) hits[n++] = tri_hits[i];
     };
     constexpr double kEdge = 1e-9;
+    // A root this far outside [0, 1]^2 is not rounding of a boundary crossing.
+    constexpr double kNear = 1e-6;
     const Sheared p[4] = {v[q.q[0]], v[q.q[1]], v[q.q[2]], v[q.q[3]]};
     double scale = 0;
     for (const Sheared& c : p) scale = std::max(scale, std::max(std::fabs(c.x), std::fabs(c.y)));
@@ -197,13 +245,36 @@ void bilinear_face(const Sheared* v, const CellTriangles::Quad& q, const Hit* tr
             for (int k = 0; k < 3; ++k) h.s[k] += wt[i] * c[k];
         }
     };
+    int side[2] = {0, 0};
+    int count = 0;
+    bool decided = nr > 0;
+    for (int i = 0; i < nr; ++i) {
+        side[i] = root_side(p, id, q, edges, r[i], kEdge);
+        decided = decided && side[i] != 0;
+        count += side[i] > 0 ? 1 : 0;
+    }
+    // The count must have the winding's parity (a crossing per sheet over the ray);
+    // where rounding breaks that, the older rules below decide.
+    if (decided && (count & 1) == (winding & 1)) {
+        if (count == 1) {
+            add(side[0] > 0 ? r[0] : r[1], winding > 0);
+            return;
+        }
+        if (count == 0) return;
+        // Two: opposite orientations; the clearer Jacobian decides which faces the ray.
+        const int k = std::fabs(r[0].jac) >= std::fabs(r[1].jac) ? 0 : 1;
+        const double jac_out = q.reversed ? -r[k].jac : r[k].jac;
+        add(r[k], jac_out < 0);
+        add(r[1 - k], !(jac_out < 0));
+        return;
+    }
     if (winding != 0) {
         // Exactly one hit; the root that lies inside (rounding may put it just outside).
         int best = -1;
         for (int i = 0; i < nr; ++i) {
             if (r[i].ok && (best < 0 || r[i].margin > r[best].margin)) best = i;
         }
-        if (best >= 0 && r[best].margin > kEdge) {
+        if (best >= 0 && r[best].margin > -kNear) {
             add(r[best], winding > 0);
         } else {
             use_triangles();
@@ -211,16 +282,28 @@ void bilinear_face(const Sheared* v, const CellTriangles::Quad& q, const Hit* tr
         return;
     }
     // None or two: both roots inside, or neither; a root near the boundary goes with the
-    // decision of the other, clearer one.
-    for (int i = 0; i < nr; ++i) {
-        if (!r[i].ok || std::fabs(r[i].margin) <= kEdge) return use_triangles();
+    // decision of the other, clearer one; when both are near it, the triangles' exact
+    // count (0 or 2) decides, and the roots place the hits.
+    if (nr < 2 || !r[0].ok || !r[1].ok) {
+        // A (nearly) linear or ill-posed quadratic: only the triangles can count here.
+        for (int i = 0; i < nr; ++i) {
+            if (!r[i].ok || std::fabs(r[i].margin) <= kEdge) return use_triangles();
+        }
+        return;
     }
-    if (nr < 2 || !r[0].ok || !r[1].ok) return;
-    const bool in0 = r[0].margin > 0, in1 = r[1].margin > 0;
-    bool two = in0 && in1;
-    if (in0 != in1)
-        two =
-            std::fabs(in0 ? r[0].margin : r[1].margin) > std::fabs(in0 ? r[1].margin : r[0].margin);
+    const bool edge0 = std::fabs(r[0].margin) <= kEdge, edge1 = std::fabs(r[1].margin) <= kEdge;
+    bool two;
+    if (edge0 && edge1) {
+        two = tri_count == 2;
+    } else if (edge0 || edge1) {
+        two = (edge0 ? r[1].margin : r[0].margin) > 0;
+    } else {
+        const bool in0 = r[0].margin > 0, in1 = r[1].margin > 0;
+        two = in0 && in1;
+        if (in0 != in1)
+            two = std::fabs(in0 ? r[0].margin : r[1].margin) >
+                  std::fabs(in0 ? r[1].margin : r[0].margin);
+    }
     if (!two) return;
     // Opposite orientations; the clearer Jacobian decides which one faces the ray.
     const int k = std::fabs(r[0].jac) >= std::fabs(r[1].jac) ? 0 : 1;
@@ -296,7 +379,7 @@ int intersect_cell(const Ray& r, const CellGeometry& cell, const CellTriangles& 
         triangle(r, cell, v, tr, edges, tri_hits[tr.quad], tri_count[tr.quad]);
     }
     for (int q = 0; q < tris.quads; ++q) {
-        bilinear_face(v, tris.quad[q], tri_hits[q], tri_count[q], hits, n);
+        bilinear_face(v, cell.vertex, edges, tris.quad[q], tri_hits[q], tri_count[q], hits, n);
     }
     if (n < 2) return 0;
     int fronts = 0;
@@ -308,17 +391,33 @@ int intersect_cell(const Ray& r, const CellGeometry& cell, const CellTriangles& 
         out[0] = {f.t, b.t, f.s, b.s};
         return 1;
     }
-    // Non-convex cells (triangulated bilinear faces): pair entries with exits along t.
+    // Non-convex cells, or a ray through an edge or vertex that several of the cell's
+    // faces share: pair entries with exits along t.
     std::sort(hits, hits + n, [](const Hit& x, const Hit& y) {
         return x.t < y.t || (x.t == y.t && x.front && !y.front);
     });
+    // At a shared edge each face computes the crossing's t its own way, so an exit and
+    // the entry that belongs before it can come out inverted by rounding: put the entry
+    // first, so the pair becomes a zero-length link (kept for chaining) instead of
+    // losing the cell's later piece.
+    for (bool swapped = true; swapped;) {
+        swapped = false;
+        for (int i = 0; i + 1 < n; ++i) {
+            if (!hits[i].front && hits[i + 1].front &&
+                hits[i + 1].t - hits[i].t <= 1e-13 * (1.0 + std::fabs(hits[i].t))) {
+                std::swap(hits[i], hits[i + 1]);
+                swapped = true;
+            }
+        }
+    }
     int count = 0;
     int open = -1;
     for (int i = 0; i < n; ++i) {
         if (hits[i].front) {
             if (open < 0) open = i;
         } else if (open >= 0) {
-            AMRSTITCH_DCHECK(hits[open].t <= hits[i].t);  // paired along t
+            // Paired along t, up to the rounding swap above.
+            AMRSTITCH_DCHECK(hits[open].t <= hits[i].t + 1e-13 * (1.0 + std::fabs(hits[i].t)));
             out[count++] = {hits[open].t, hits[i].t, hits[open].s, hits[i].s};
             open = -1;
             if (count == 6) break;

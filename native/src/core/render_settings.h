@@ -15,8 +15,9 @@ namespace amrstitch {
 enum class PassOrder : uint8_t { TopDown = 0, BottomUp = 1 };
 
 // How a ray meets the faces of general (stitch and border) cells: the bilinear patches
-// the trilinear interpolant has (exact), or each face split into two triangles (the
-// approximation of the first renderer; faster, and off by the slivers in between).
+// the trilinear interpolant has (exact, the default), or each face split into two
+// triangles (the first renderer's approximation; 4-14 % faster in bench_faces.txt, and
+// off by the slivers in between, gaps and overhangs at the mesh's outer boundary).
 enum class Faces : uint8_t { Triangles = 0, Exact = 1 };
 
 // Limits on each camera ray beyond the camera's own clip planes (depth compositing,
@@ -39,7 +40,7 @@ struct RenderSettings {
     PassOrder order = PassOrder::TopDown;
     int samples_per_cell = 2;
     Mapping mapping = Mapping::Linear;
-    Faces faces = Faces::Triangles;
+    Faces faces = Faces::Exact;
     int threads = 0;                               // 0: all hardware threads
     int tile_size = 32;                            // pixels per tile side
     std::array<double, 4> background{0, 0, 0, 0};  // premultiplied RGBA behind the volume

@@ -25,7 +25,7 @@ struct Worker {
     PassStats stats;
     Worker(const Mesh& mesh, const DualBlocks& blocks, const PassPlan& plan, bool keep_empty,
            bool exact_faces)
-        : sink(keep_empty), emitter(mesh, blocks, plan, exact_faces), check(mesh.hierarchy()) {}
+        : sink(keep_empty), emitter(mesh, blocks, plan, exact_faces), check(mesh) {}
 };
 
 void check_range(const RayRange& r, size_t npix) {
@@ -139,6 +139,8 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     // A complete pass must cover the level-0 dual box; a partial bottom-up pass (levels
     // c..L) must cover the dual of its coarsest level c.
     const int check_level = pl.coarsest;
+    const bool complete_pass =
+        pl.coarsest == 0 && pl.finest == finest_ && finest_ == mesh_.max_level();
     const bool check = settings_.check_watertight;
 
     const PassPlan plan = plan_pass(mesh_, blocks_, camera_, tf_, settings_, pl);
@@ -208,7 +210,8 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
                             result.debug_items.emplace_back(it.kind, it.index);
                         }
                     }
-                    if (check && !wk.check.chained(b, e, tile.rays[p], check_level)) {
+                    if (check &&
+                        !wk.check.chained(b, e, tile.rays[p], check_level, complete_pass)) {
                         ++wk.stats.unchained_pixels;
                     }
                     const size_t o = (static_cast<size_t>(y) * W + x) * 4;
