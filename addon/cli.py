@@ -5,7 +5,7 @@ import os
 
 import bpy
 
-from amrstitch import colormaps
+from amrstitch import cli_options
 
 from . import framing, ops_render, render_job
 
@@ -23,58 +23,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--field", default="", help="field to render")
     p.add_argument("--max-level", type=int, default=-1, help="finest level (-1: all)")
     p.add_argument("--size", type=int, nargs=2, metavar=("W", "H"), help="image size")
-    p.add_argument("--samples-per-cell", type=int, help="Riemann samples per cell")
-    p.add_argument("--mapping", choices=("linear", "exact"))
-    p.add_argument("--order", choices=("top-down", "bottom-up"))
-    p.add_argument(
-        "--range",
-        type=float,
-        nargs=2,
-        metavar=("MIN", "MAX"),
-        help="value range (default: median to 99.5th percentile of the cells)",
+    # Left open, an option keeps what the .blend holds (None: not given).
+    cli_options.add_quality_options(p, samples_per_cell=None, mapping=None, order=None)
+    cli_options.add_value_options(p)
+    cli_options.add_style_options(
+        p, density=None, background=None, colormap_default="the .blend's ramp"
     )
-    p.add_argument("--log", action="store_true", help="log scale (default: from the data)")
-    p.add_argument("--linear", action="store_true", help="linear scale (default: from the data)")
-    p.add_argument(
-        "--density",
-        type=float,
-        help="optical depth across the domain's longest side at ramp alpha 1",
-    )
-    p.add_argument(
-        "--colormap",
-        choices=[c.lower() for c in colormaps.COLORMAPS],
-        help="colour map preset for the ramp",
-    )
-    p.add_argument(
-        "--contours",
-        type=int,
-        default=0,
-        metavar="N",
-        help="N narrow Gaussian opacity bands across the range instead of a ramp",
-    )
-    p.add_argument(
-        "--background",
-        type=float,
-        nargs=3,
-        metavar=("R", "G", "B"),
-        help="PNG background, scene-linear RGB",
-    )
-    p.add_argument("--transparent", action="store_true", help="PNG with alpha")
-    p.add_argument("--legend", action="store_true", help="write a colour bar beside the render")
-    p.add_argument(
-        "--boxes",
-        type=float,
-        nargs="?",
-        const=1.0,
-        default=None,
-        metavar="WIDTH",
-        help="draw the grid boxes into the images, lines WIDTH pixels wide (1)",
-    )
-    p.add_argument(
-        "--legend-in-image", action="store_true", help="composite the colour bar into the final PNG"
-    )
-    p.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
-    p.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
+    cli_options.add_overlay_options(p)
     p.add_argument(
         "--frame",
         type=int,

@@ -57,11 +57,4 @@ class RENDER_PT_amr_stitch_series(bpy.types.Panel):
 _CLASSES = (RENDER_PT_amr_stitch, RENDER_PT_amr_stitch_series)
 
 
-def register() -> None:
-    for cls in _CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister() -> None:
-    for cls in reversed(_CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(_CLASSES)

@@ -32,8 +32,7 @@ class AMR_OT_render_over_scene(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
-        if render_job.active_dataset(context.scene) is None:
-            cls.poll_message_set("Import an AMR dataset first (File > Import > AMR Hierarchy)")
+        if not render_job.poll_dataset(cls, context):
             return False
         if context.scene.camera is None:
             cls.poll_message_set("The scene needs a camera")
@@ -59,11 +58,4 @@ class AMR_OT_render_over_scene(bpy.types.Operator):
 _CLASSES = (AMR_OT_render_over_scene,)
 
 
-def register() -> None:
-    for cls in _CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister() -> None:
-    for cls in reversed(_CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(_CLASSES)

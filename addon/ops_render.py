@@ -74,7 +74,7 @@ def render_blocked(scene: bpy.types.Scene | None, running: bool) -> str:
     if scene is None:
         return "No scene"
     if render_job.active_dataset(scene) is None:
-        return "No AMR dataset in the scene (File > Import > AMR Hierarchy)"
+        return render_job.NO_DATASET
     if scene.camera is None:
         return "The scene has no camera (AMR > Frame Camera makes one)"
     return ""

@@ -11,13 +11,6 @@ from amrstitch import series
 from . import dataset, render_job, series_boxes, series_steps
 
 
-def _poll_dataset(cls: type, context: bpy.types.Context) -> bool:
-    if render_job.active_dataset(context.scene) is None:
-        cls.poll_message_set("No AMR dataset in the scene (File > Import > AMR Hierarchy)")
-        return False
-    return True
-
-
 class AMR_OT_reload(bpy.types.Operator):
     """Read the active dataset's files again (the next render and the boxes use what is
     on disk now)"""
@@ -28,7 +21,7 @@ class AMR_OT_reload(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
-        return _poll_dataset(cls, context)
+        return render_job.poll_dataset(cls, context)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         coll = render_job.active_dataset(context.scene)
@@ -58,7 +51,7 @@ class AMR_OT_relocate(bpy.types.Operator, ImportHelper):
 
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
-        return _poll_dataset(cls, context)
+        return render_job.poll_dataset(cls, context)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         coll = render_job.active_dataset(context.scene)
@@ -91,7 +84,7 @@ class AMR_OT_series_frame_range(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
-        if not _poll_dataset(cls, context):
+        if not render_job.poll_dataset(cls, context):
             return False
         coll = render_job.active_dataset(context.scene)
         if len(series_steps.step_paths(coll)) < 2:
@@ -109,11 +102,4 @@ class AMR_OT_series_frame_range(bpy.types.Operator):
 _CLASSES = (AMR_OT_reload, AMR_OT_relocate, AMR_OT_series_frame_range)
 
 
-def register() -> None:
-    for cls in _CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister() -> None:
-    for cls in reversed(_CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(_CLASSES)

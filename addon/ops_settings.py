@@ -7,14 +7,6 @@ from . import auto_defaults, dataset, render_job
 from .properties import KEY_PATH
 
 
-def poll_dataset(cls: type, context: bpy.types.Context) -> bool:
-    """True with an active dataset; otherwise tell the user why not."""
-    if context.scene is not None and render_job.active_dataset(context.scene) is not None:
-        return True
-    cls.poll_message_set("No AMR dataset in the scene (File > Import > AMR Hierarchy)")
-    return False
-
-
 class AMR_OT_reset_range(bpy.types.Operator):
     """Set the transfer function's value range from the field's data"""
 
@@ -39,7 +31,7 @@ class AMR_OT_reset_range(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
-        return poll_dataset(cls, context)
+        return render_job.poll_dataset(cls, context)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         coll = render_job.active_dataset(context.scene)

@@ -3,7 +3,6 @@
 import bpy
 
 from . import framing, render_job
-from .ops_settings import poll_dataset
 
 
 class AMR_OT_frame_camera(bpy.types.Operator):
@@ -16,7 +15,7 @@ class AMR_OT_frame_camera(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
-        return poll_dataset(cls, context)
+        return render_job.poll_dataset(cls, context)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         coll = render_job.active_dataset(context.scene)

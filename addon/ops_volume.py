@@ -149,10 +149,7 @@ class AMR_OT_to_volume(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context: bpy.types.Context) -> bool:
-        if render_job.active_dataset(context.scene) is None:
-            cls.poll_message_set("Import an AMR dataset first (File > Import > AMR Hierarchy)")
-            return False
-        return True
+        return render_job.poll_dataset(cls, context)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         coll = render_job.active_dataset(context.scene)
@@ -186,11 +183,4 @@ class AMR_OT_to_volume(bpy.types.Operator):
 _CLASSES = (AMR_OT_to_volume,)
 
 
-def register() -> None:
-    for cls in _CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister() -> None:
-    for cls in reversed(_CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(_CLASSES)

@@ -39,9 +39,20 @@ class RenderSnapshot:
     extra: dict = field(default_factory=dict)
 
 
+NO_DATASET = "No AMR dataset in the scene (File > Import > AMR Hierarchy)"
+
+
 def active_dataset(scene: bpy.types.Scene) -> bpy.types.Collection | None:
     coll = scene.amr.dataset
     return coll if coll is not None and coll.amr.is_dataset else None
+
+
+def poll_dataset(cls: type, context: bpy.types.Context) -> bool:
+    """An operator's poll: True with an active dataset; otherwise tell the user why not."""
+    if context.scene is not None and active_dataset(context.scene) is not None:
+        return True
+    cls.poll_message_set(NO_DATASET)
+    return False
 
 
 def snapshot(
@@ -60,7 +71,7 @@ def snapshot(
     the transfer function and levels only (view and projection None)."""
     coll = coll or active_dataset(scene)
     if coll is None:
-        raise ValueError("No AMR dataset in the scene (File > Import > AMR Hierarchy)")
+        raise ValueError(NO_DATASET)
     # Range and scale from the data, once (stored when the context allows writing).
     vmin, vmax, value_scale = auto_defaults.ensure_defaults(scene, coll)
     s = coll.amr

@@ -52,11 +52,6 @@ class Mutation:
 # faces land; it survived, max effect below the tests' resolution); keeping a cut
 # segment's far end (t1 past the depth limit: the image is the same, since its T and E
 # come from the cut Riemann slabs; it survived as the equivalent mutant it is).
-# KNOWN GAP: general cells sampled at (i + 1) / n instead of (i + 0.5) / n in
-# integrate_cell survives. Under mapping="exact" it only moves Newton's first guess (an
-# equivalent mutant); under mapping="linear" its error hides inside the LINEAR
-# allowance of the oracle tests (tests/oracle_cases.py). A test that isolates the
-# linear mapping's sample positions is still to be written.
 MUTATIONS = [
     # --- the three bugs of issue 11 ---
     Mutation(
@@ -155,6 +150,16 @@ MUTATIONS = [
         "const double t = ta + (i + 0.5) * ds;",
         "const double t = ta + i * ds;",
         "box cells sampled at the start of each step, not its midpoint",
+    ),
+    # Under mapping="exact" this only moves Newton's first guess (equivalent there); under
+    # "linear" it hides in the LINEAR allowance of the generated layouts, and is caught
+    # where that mapping is exact (test_stitch_cells_are_sampled_at_slab_midpoints).
+    Mutation(
+        "cell_right_riemann",
+        "integrate.cpp",
+        "const double f = (i + 0.5) / n;",
+        "const double f = (i + 1.0) / n;",
+        'general cells sampled at the end of each slab, not its midpoint (mapping="linear")',
     ),
     Mutation(
         "no_attenuation",

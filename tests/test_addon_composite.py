@@ -5,10 +5,10 @@ import numpy as np
 import OpenImageIO as oiio
 import oracle
 import pytest
-from test_addon_volume import SETUP
 
 import amrstitch
 
+from addon_scene import SETUP
 from blender_harness import run_in_blender
 
 SCRIPT = (
@@ -23,17 +23,7 @@ scene.cycles.samples = 2
 scene.cycles.use_denoising = False
 # A cube inside the blob, its emission pure green: the composite must show the volume in
 # front of it and nothing of the volume behind it.
-bpy.ops.mesh.primitive_cube_add(size=0.5, location=(1.0, 1.0, 1.0))
-cube = bpy.context.object
-green = bpy.data.materials.new("green")
-green.use_nodes = True
-nodes = green.node_tree.nodes
-nodes.clear()
-emit = nodes.new("ShaderNodeEmission")
-emit.inputs["Color"].default_value = (0.0, 1.0, 0.0, 1.0)
-out = nodes.new("ShaderNodeOutputMaterial")
-green.node_tree.links.new(emit.outputs[0], out.inputs["Surface"])
-cube.data.materials.append(green)
+cube = green_cube(0.5, (1.0, 1.0, 1.0))
 bpy.ops.object.camera_add(location=(1.3, -3.0, 1.8))
 cam = bpy.context.object
 cam.rotation_euler = (Vector((1.0, 1.0, 1.0)) - cam.location).to_track_quat("-Z", "Y").to_euler()

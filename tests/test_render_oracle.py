@@ -29,7 +29,7 @@ from test_camera import blender_like_projection
 
 import amrstitch
 
-from amr_cases import CASES, case, dual_domain, linear_field
+from amr_cases import CASES, build, case, dual_domain, linear_field, scaled
 
 # --- the oracle itself ------------------------------------------------------------------
 
@@ -250,6 +250,67 @@ def test_riemann_sums_converge_at_second_order(name, axis):
         for n in (1, 2, 4)
     ]
     assert errs[0] / errs[1] > 3.2 and errs[1] / errs[2] > 3.2, errs
+
+
+# --- the linear mapping: where it samples inside stitch cells ---------------------------
+
+
+def _x_field(x, y, z):
+    return 1.0 + 2.0 * x + 0.0 * (y + z)
+
+
+def _x_slab(r: int) -> amrstitch.Hierarchy:
+    """Level 1 over level-0 cells 5..9 in x and the whole domain in y and z: the only
+    level transitions are the two faces normal to x."""
+    return build([(1, *scaled(r, (5, 0, 0), (9, 15, 15)))], [r], field=_x_field)
+
+
+# Cube-parameter bits of a cell's corners (corner c: u = c & 1, v = c >> 1 & 1, w = c >> 2
+# & 1, as the trilinear weights take them) and a constant: x affine in (u, v, w).
+_AFFINE = np.array([[c & 1, c >> 1 & 1, c >> 2 & 1, 1] for c in range(8)], float)
+
+
+@pytest.mark.parametrize("r", [2, 3, 4])
+@pytest.mark.parametrize("mapping", ["linear", "exact"])
+def test_stitch_cells_are_sampled_at_slab_midpoints(r, mapping):
+    # The LINEAR allowance (up to 1.5e-3) hides where mapping="linear" samples stitch
+    # cells. Here it is not needed: on a slab refined across the whole y-z extent every
+    # stitch cell's corner x is affine in its cube parameters (checked below), so with a
+    # field of x alone the interpolant there is f(x) and linear parameters between entry
+    # and exit give f at the ray's own points, exactly as the exact mapping does. What
+    # is left is the midpoint rule: its O(ds^2) error bounds the tolerance, while
+    # samples off the slab midpoints of the stitch cells (box cells keep theirs) add
+    # O(ds) at both transitions, in the same direction (f grows along every ray).
+    h = _x_slab(r)
+    m = amrstitch.Mesh(h)
+    x = m._explicit_cell_arrays()[0][:, :, 0]  # (cells, 8 corners)
+    fit = np.linalg.lstsq(_AFFINE, x.T, rcond=None)[0]
+    assert len(x) > 1000 and np.abs(_AFFINE @ fit - x.T).max() < 1e-12
+
+    lo, hi = dual_domain(h)
+    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    d = np.array([1.0, 0.01, 0.007])  # along x, a little off the lattice planes
+    # Ortho height 1 of the 1.5 wide y-z extent: the rays stay clear of the boundary
+    # slivers where level 1 meets the domain's y and z faces.
+    cam = amrstitch.Camera.orthographic(c + 3 * ext * d, c, (0, 0, 1), 1.0, 10, 10)
+    vlo, vhi = _x_field(lo[0], 0.0, 0.0), _x_field(hi[0], 0.0, 0.0)
+    tf = amrstitch.TransferFunction([[1, 0, 0, 0.2], [0, 0, 1, 0.5]], vlo, vhi, unit=ext / 2)
+    n = 16
+    rendered = amrstitch.render_image(m, cam, tf, samples_per_cell=n, mapping=mapping)
+    assert rendered.stats["explicit_cells"] > 0
+
+    scene = oracle.analytic_scene(_x_field, lo, hi)
+    ref = oracle.render(scene, cam, tf, step=1e-3)
+    # The renderer's longest slab: no cell is longer in x than a level-0 cell, and a
+    # ray's chord is its x extent times |d| / d_x. The oracle's Richardson estimate at
+    # that step is the size of a midpoint rule's error there (the renderer's slabs are
+    # no longer); 4x as in oracle_cases.
+    ds_max = h.dx(0)[0] * np.linalg.norm(d) / d[0] / n
+    coarse = oracle.render(scene, cam, tf, step=ds_max)
+    tol = 4 * (coarse.error.max() + ref.error.max()) + FLOAT32
+    diff = np.abs(rendered.image - ref.image).max()
+    assert diff <= tol, (r, mapping, diff, tol)
+    assert tol < LINEAR / 20 and rendered.image[..., 3].min() > 0.2
 
 
 # --- the shared real data ---------------------------------------------------------------

@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from . import colormaps, defaults
+from . import cli_options, colormaps, defaults
 
 # PNG background of the previews (scene-linear RGB): a dark blue-grey.
 DEFAULT_BACKGROUND = (0.010, 0.011, 0.016)
@@ -37,6 +37,15 @@ def stops_rgba(stops: Sequence = DEFAULT_STOPS, count: int = 256) -> np.ndarray:
     col = np.array([c for _, c in stops], dtype=np.float64)
     t = np.linspace(0.0, 1.0, count)
     return np.stack([np.interp(t, pos, col[:, c]) for c in range(4)], axis=1).astype(np.float32)
+
+
+def ramp_table(colormap: str | None = None, contours: int = 0) -> np.ndarray:
+    """The base transfer function (256, 4): a colour map preset (None: the default
+    ramp), its alpha replaced by `contours` narrow bands when that is above 0."""
+    rgba = stops_rgba(colormaps.preset_stops(colormap)) if colormap else stops_rgba()
+    if contours:
+        rgba[:, 3] = colormaps.contour_alpha(np.linspace(0, 1, len(rgba)), contours)
+    return rgba
 
 
 def slab_opacity(alpha: np.ndarray, extinction: float) -> np.ndarray:
@@ -145,68 +154,13 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--up", type=float, nargs=3, default=(0.0, 0.0, 1.0))
     r.add_argument("--fov", type=float, default=40.0, help="vertical field of view, degrees")
     r.add_argument("--ortho-scale", type=float, help="orthographic view height instead")
-    r.add_argument(
-        "--range",
-        type=float,
-        nargs=2,
-        metavar=("MIN", "MAX"),
-        help="value range (default: median to 99.5th percentile of the cells)",
+    cli_options.add_value_options(r, "the cells")
+    cli_options.add_style_options(
+        r, density=defaults.DEFAULT_DENSITY, background=DEFAULT_BACKGROUND
     )
-    r.add_argument("--log", action="store_true", help="log scale (default: from the data)")
-    r.add_argument("--linear", action="store_true", help="linear scale (default: from the data)")
-    r.add_argument(
-        "--density",
-        type=float,
-        default=defaults.DEFAULT_DENSITY,
-        help="optical depth of an average ray through the domain at ramp alpha 1",
-    )
-    r.add_argument(
-        "--colormap",
-        choices=colormaps.COLORMAPS,
-        help="colour map (default: the blue-teal-amber default ramp)",
-    )
-    r.add_argument(
-        "--contours",
-        type=int,
-        default=0,
-        metavar="N",
-        help="N narrow Gaussian opacity bands across the range instead of a ramp",
-    )
-    r.add_argument(
-        "--background",
-        type=float,
-        nargs=3,
-        default=DEFAULT_BACKGROUND,
-        metavar=("R", "G", "B"),
-        help="PNG background, scene-linear RGB",
-    )
-    r.add_argument(
-        "--transparent", action="store_true", help="PNG with alpha instead of the background colour"
-    )
-    r.add_argument(
-        "--legend",
-        action="store_true",
-        help="also write a colour bar (<name>_legend.png) beside the render",
-    )
-    r.add_argument(
-        "--legend-in-image",
-        action="store_true",
-        help="composite the colour bar into the final image's PNG",
-    )
-    r.add_argument(
-        "--boxes",
-        type=float,
-        nargs="?",
-        const=1.0,
-        default=None,
-        metavar="WIDTH",
-        help="draw the grid boxes into the images, lines WIDTH pixels wide (1)",
-    )
-    r.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
-    r.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
-    r.add_argument("--samples-per-cell", type=int, default=4)  # bench/TRADEOFF.md
-    r.add_argument("--mapping", choices=("linear", "exact"), default="exact")
-    r.add_argument("--order", choices=("top-down", "bottom-up"), default="top-down")
+    cli_options.add_overlay_options(r)
+    # 4 samples with the exact mapping: the knee of the measured trade (bench/TRADEOFF.md).
+    cli_options.add_quality_options(r, samples_per_cell=4, mapping="exact", order="top-down")
     r.add_argument(
         "--check-watertight",
         action="store_true",
@@ -282,12 +236,7 @@ def render_command(args: argparse.Namespace) -> int:
     auto = defaults.value_defaults(h) if not (args.range and (args.log or args.linear)) else None
     vmin, vmax = args.range if args.range else (auto.vmin, auto.vmax)
     scale = "log" if args.log else "linear" if args.linear else auto.scale
-    if args.colormap:
-        rgba = stops_rgba(colormaps.preset_stops(args.colormap))
-    else:
-        rgba = stops_rgba()
-    if args.contours:
-        rgba[:, 3] = colormaps.contour_alpha(np.linspace(0, 1, len(rgba)), args.contours)
+    rgba = ramp_table(args.colormap, args.contours)
     ramp = rgba.copy()  # what the legend shows (ramp alpha as the opacity profile)
     # Alpha is the opacity of a slab one mean chord of the domain thick (any data size).
     rgba[:, 3] = slab_opacity(rgba[:, 3], args.density)

@@ -11,6 +11,7 @@ and ``num_levels`` like a Hierarchy, with the same box indices the reader will p
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -21,24 +22,16 @@ from .io._common import fail
 from .io.amrclaw import _TOL, _domain, _ratios, field_names, frame_paths, read_amrclaw_grids
 from .io.plotfile import _check_geometry, read_header
 
-__all__ = ["Layout", "read_layout"]
+__all__ = ["Layout", "LevelGeometry", "read_layout"]
 
 
-@dataclass(frozen=True)
-class Layout:
-    """Levels, boxes and geometry of a dataset (no field values)."""
+class LevelGeometry:
+    """A Hierarchy's box and spacing accessors over the fields `level_boxes` (per level:
+    (n, 2, 3) inclusive lo/hi), `ratios` and `dx0` of a header-only description."""
 
-    source: str
-    format: str
-    fields: list[str]
-    time: float
-    origin: tuple[float, float, float]
+    level_boxes: Sequence[np.ndarray]
+    ratios: Sequence[int]
     dx0: tuple[float, float, float]
-    ratios: list[int]
-    domain0: tuple[tuple[int, int, int], tuple[int, int, int]]
-    level_boxes: list[np.ndarray]  # per level: (n, 2, 3) int64 inclusive lo/hi
-    # Per field (min, max) over all boxes where the headers store it (plotfiles).
-    field_ranges: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     @property
     def num_levels(self) -> int:
@@ -57,6 +50,23 @@ class Layout:
     def dx(self, level: int) -> tuple[float, float, float]:
         r = self.refinement(level)
         return tuple(float(d) / r for d in self.dx0)  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class Layout(LevelGeometry):
+    """Levels, boxes and geometry of a dataset (no field values)."""
+
+    source: str
+    format: str
+    fields: list[str]
+    time: float
+    origin: tuple[float, float, float]
+    dx0: tuple[float, float, float]
+    ratios: list[int]
+    domain0: tuple[tuple[int, int, int], tuple[int, int, int]]
+    level_boxes: list[np.ndarray]  # per level: (n, 2, 3) int64 inclusive lo/hi
+    # Per field (min, max) over all boxes where the headers store it (plotfiles).
+    field_ranges: dict[str, tuple[float, float]] = field(default_factory=dict)
 
     def domain(self, level: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
         r = self.refinement(level)

@@ -28,6 +28,7 @@ import numpy as np
 
 from ._core import Hierarchy, HierarchyError, Mesh
 from .io import detect_format, load
+from .layout import LevelGeometry
 
 __all__ = [
     "Outline",
@@ -181,7 +182,7 @@ def signature(path: str | os.PathLike) -> tuple:
 
 
 @dataclass(frozen=True)
-class Outline:
+class Outline(LevelGeometry):
     """A step's boxes and geometry without its data (what drawing the grids needs); the
     same accessors as a Hierarchy's."""
 
@@ -190,20 +191,6 @@ class Outline:
     ratios: tuple[int, ...]
     level_boxes: tuple[np.ndarray, ...]  # per level: (n, 2, 3) inclusive lo/hi
     time: float
-
-    @property
-    def num_levels(self) -> int:
-        return len(self.level_boxes)
-
-    def boxes(self, level: int) -> np.ndarray:
-        return self.level_boxes[level]
-
-    def num_boxes(self, level: int) -> int:
-        return len(self.level_boxes[level])
-
-    def dx(self, level: int) -> tuple[float, float, float]:
-        scale = float(np.prod(self.ratios[:level], dtype=np.float64))
-        return tuple(d / scale for d in self.dx0)
 
 
 def read_outline(path: str | os.PathLike, max_level: int | None = None) -> Outline | None:

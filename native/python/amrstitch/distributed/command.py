@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .. import colormaps, defaults
+from .. import cli_options, defaults
 from ..cli import DEFAULT_BACKGROUND
 
 HELP = "render every step of a series over Dask workers (pip install 'amrstitch[dask]')"
@@ -42,24 +42,11 @@ def add_series_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--fov", type=float, default=40.0, help="vertical field of view, degrees")
     s.add_argument("--ortho-scale", type=float, help="orthographic view height instead")
     s.add_argument("--orbit", type=float, default=0.0, help="turn the eye by DEG over the series")
-    s.add_argument(
-        "--range", type=float, nargs=2, metavar=("MIN", "MAX"), help="default: from step 1"
+    cli_options.add_value_options(s, "step 1")
+    cli_options.add_style_options(
+        s, density=defaults.DEFAULT_DENSITY, background=DEFAULT_BACKGROUND
     )
-    s.add_argument("--log", action="store_true", help="log scale (default: from step 1)")
-    s.add_argument("--linear", action="store_true", help="linear scale (default: from step 1)")
-    s.add_argument(
-        "--density", type=float, default=defaults.DEFAULT_DENSITY, help="optical depth at alpha 1"
-    )
-    s.add_argument("--colormap", choices=colormaps.COLORMAPS, help="colour map")
-    s.add_argument("--contours", type=int, default=0, metavar="N", help="N opacity bands")
-    s.add_argument(
-        "--background", type=float, nargs=3, default=DEFAULT_BACKGROUND, metavar=("R", "G", "B")
-    )
-    s.add_argument("--transparent", action="store_true", help="PNG with alpha")
-    s.add_argument("--opacity", type=float, nargs="+", help="per-level opacity weights")
-    s.add_argument("--saturation", type=float, nargs="+", help="per-level saturation")
-    s.add_argument("--samples-per-cell", type=int, default=4)
-    s.add_argument("--mapping", choices=("linear", "exact"), default="exact")
+    cli_options.add_quality_options(s, samples_per_cell=4, mapping="exact", with_order=False)
     s.add_argument("--threads", type=int, default=0, help="native threads per step (0: auto)")
     s.add_argument(
         "--bricks",

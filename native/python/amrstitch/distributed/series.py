@@ -17,7 +17,7 @@ import sys
 import time
 import uuid
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 from .cluster import dask_client, require_distributed
 from .settings import CameraPath, Domain, RenderSettings, domain_of, level_weights
@@ -155,105 +155,115 @@ def render_series(
     os.makedirs(out, exist_ok=True)
     if bricks < 1:
         raise ValueError(f"bricks {bricks} must be >= 1")
+    job = _Job(steps, out, cameras, settings, retries, skip_existing, on_step, bricks)
     run = _bricked if bricks > 1 else _distributed
     if workers == 0 and client is None and scheduler is None:
-        return _serial(steps, out, cameras, settings, skip_existing, on_step, bricks)
+        return _serial(job)
     if client is not None:
-        return run(client, steps, out, cameras, settings, retries, skip_existing, on_step, bricks)
+        return run(client, job)
     if scheduler is None and settings.threads == 0:
         # Share this machine's cores between the local workers' native thread pools.
         n = workers if workers else max(1, (os.cpu_count() or 2) // 2)
-        settings = _with_threads(settings, max(1, (os.cpu_count() or 1) // n))
+        job = replace(job, settings=_with_threads(settings, max(1, (os.cpu_count() or 1) // n)))
     with dask_client(scheduler, workers, timeout=timeout) as c:
-        return run(c, steps, out, cameras, settings, retries, skip_existing, on_step, bricks)
+        return run(c, job)
+
+
+@dataclass(frozen=True)
+class _Job:
+    """One series run's steps and options, as every way of running it takes them."""
+
+    steps: Sequence[str]
+    out: str
+    cameras: CameraPath
+    settings: RenderSettings
+    retries: int
+    skip_existing: bool
+    on_step: Callable[[dict, int, int], None] | None
+    bricks: int
+
+    def finished(self, results: dict[str, dict], step: str, result: dict) -> None:
+        results[step] = result
+        if self.on_step:
+            self.on_step(result, len(results), len(self.steps))
+
+    def in_order(self, results: dict[str, dict], failures: dict[str, str]) -> list[dict]:
+        """The results in step order, or SeriesError naming the failed steps."""
+        if failures:
+            raise SeriesError(failures, len(results))
+        return [results[s] for s in self.steps]
 
 
 def _with_threads(settings: RenderSettings, threads: int) -> RenderSettings:
     return RenderSettings(**{**settings.to_dict(), "threads": threads})
 
 
-def _serial(
-    steps: Sequence[str],
-    out: str,
-    cameras: CameraPath,
-    settings: RenderSettings,
-    skip_existing: bool,
-    on_step: Callable | None,
-    bricks: int = 1,
-) -> list[dict]:
+def _serial(job: _Job) -> list[dict]:
+    steps, settings = job.steps, job.settings
     domain = describe_step(steps[0], settings)
-    results, failures = [], {}
+    results, failures = {}, {}
     for i, step in enumerate(steps):
         try:
-            if bricks > 1:
+            if job.bricks > 1:
                 from .bricks import plan, render_bricked_here
 
-                p = replace(plan(step, bricks, field=domain.field,
+                p = replace(plan(step, job.bricks, field=domain.field,
                                  max_level=settings.max_level), domain=domain)  # fmt: skip
-                cam = cameras.at(i, len(steps), domain, settings.size)
+                cam = job.cameras.at(i, len(steps), domain, settings.size)
                 image = render_bricked_here(p, cam, settings)
-                r = write_bricked(image, [], step, out, i, settings.background)
+                r = write_bricked(image, [], step, job.out, i, settings.background)
             else:
-                r = render_step(step, out, i, len(steps), cameras, settings, domain, skip_existing)
+                r = render_step(step, job.out, i, len(steps), job.cameras, settings, domain,
+                                job.skip_existing)  # fmt: skip
         except Exception as e:  # noqa: BLE001 - reported per step, like the Dask path
             failures[step] = f"{type(e).__name__}: {e}"
             continue
-        results.append(r)
-        if on_step:
-            on_step(r, len(results), len(steps))
-    if failures:
-        raise SeriesError(failures, len(results))
-    return results
+        job.finished(results, step, r)
+    return job.in_order(results, failures)
 
 
-def _distributed(
-    client: object,
-    steps: Sequence[str],
-    out: str,
-    cameras: CameraPath,
-    settings: RenderSettings,
-    retries: int,
-    skip_existing: bool,
-    on_step: Callable | None,
-    bricks: int = 1,
+def _collect(
+    job: _Job, pending: dict, results: dict[str, dict], cancel: Callable[[], None]
 ) -> list[dict]:
+    """Wait for `pending` (future -> step) as they finish, each reported on completion;
+    on Ctrl-C or a lost client `cancel` stops what is not done yet."""
     dd = require_distributed()
+    failures = {}
+    try:
+        for f in dd.as_completed(list(pending)):
+            step = pending[f]
+            if f.status == "error":
+                exc = f.exception()
+                failures[step] = f"{type(exc).__name__}: {exc}"
+                continue
+            job.finished(results, step, f.result())
+    except BaseException:
+        cancel()
+        raise
+    return job.in_order(results, failures)
+
+
+def _distributed(client: object, job: _Job) -> list[dict]:
+    steps = job.steps
     run = uuid.uuid4().hex[:8]
-    domain = client.submit(describe_step, steps[0], settings, key=f"describe-{run}")
+    domain = client.submit(describe_step, steps[0], job.settings, key=f"describe-{run}")
     futures = {}
     for i, step in enumerate(steps):
         f = client.submit(
             render_step,
             step,
-            out,
+            job.out,
             i,
             len(steps),
-            cameras,
-            settings,
+            job.cameras,
+            job.settings,
             domain,  # resolved on the worker: the client never waits for it
-            skip_existing,
-            retries=retries,
+            job.skip_existing,
+            retries=job.retries,
             key=f"render-{frame_name(step)}-{run}",
         )
         futures[f] = step
-    results, failures = {}, {}
-    try:
-        for f in dd.as_completed(list(futures)):
-            step = futures[f]
-            if f.status == "error":
-                exc = f.exception()
-                failures[step] = f"{type(exc).__name__}: {exc}"
-                continue
-            r = f.result()
-            results[step] = r
-            if on_step:
-                on_step(r, len(results), len(steps))
-    except BaseException:  # Ctrl-C or a lost client: stop the steps not yet done
-        client.cancel([f for f in futures if not f.done()])
-        raise
-    if failures:
-        raise SeriesError(failures, len(results))
-    return [results[s] for s in steps]
+    return _collect(job, futures, {}, lambda: client.cancel([f for f in futures if not f.done()]))
 
 
 def write_bricked(
@@ -275,57 +285,35 @@ def write_bricked(
             "host": socket.gethostname(), "pid": os.getpid(), "bricks": stats, **total}  # fmt: skip
 
 
-def _bricked(
-    client: object,
-    steps: Sequence[str],
-    out: str,
-    cameras: CameraPath,
-    settings: RenderSettings,
-    retries: int,
-    skip_existing: bool,
-    on_step: Callable | None,
-    bricks: int = 1,
-) -> list[dict]:
+def _bricked(client: object, job: _Job) -> list[dict]:
     """Every step split into bricks; all steps' graphs are submitted at once."""
     from .bricks import plan, submit_frame
 
-    dd = require_distributed()
+    steps, settings = job.steps, job.settings
     plans = client.gather(
-        [client.submit(plan, s, bricks, field=settings.field, max_level=settings.max_level,
-                       pure=False) for s in steps]
+        [client.submit(plan, s, job.bricks, field=settings.field,
+                       max_level=settings.max_level, pure=False) for s in steps]
     )  # fmt: skip
     domain = plans[0].domain  # from the headers: no step is loaded whole for it
     if settings.range is None and not all(map(math.isfinite, domain.value_range)):
         domain = client.submit(describe_step, steps[0], settings, pure=False).result()
     frames, writes, results = [], {}, {}
     for i, (step, p) in enumerate(zip(steps, plans, strict=True)):
-        stem = os.path.join(out, frame_name(step))
-        if skip_existing and all(os.path.exists(stem + ext) for ext in (".exr", ".png")):
+        stem = os.path.join(job.out, frame_name(step))
+        if job.skip_existing and all(os.path.exists(stem + ext) for ext in (".exr", ".png")):
             results[step] = {"index": i, "step": step, "name": frame_name(step),
                              "files": [stem + ".exr", stem + ".png"], "skipped": True}  # fmt: skip
             continue
-        cam = cameras.at(i, len(steps), domain, settings.size)
-        frame = submit_frame(client, replace(p, domain=domain), cam, settings, retries)
+        cam = job.cameras.at(i, len(steps), domain, settings.size)
+        frame = submit_frame(client, replace(p, domain=domain), cam, settings, job.retries)
         frames.append(frame)
-        w = client.submit(write_bricked, frame.image, frame.stats, step, out, i,
+        w = client.submit(write_bricked, frame.image, frame.stats, step, job.out, i,
                           settings.background, pure=False)  # fmt: skip
         writes[w] = step
-    failures = {}
-    try:
-        for f in dd.as_completed(list(writes)):
-            step = writes[f]
-            if f.status == "error":
-                exc = f.exception()
-                failures[step] = f"{type(exc).__name__}: {exc}"
-                continue
-            results[step] = f.result()
-            if on_step:
-                on_step(results[step], len(results), len(steps))
-    except BaseException:
+
+    def cancel() -> None:
         client.cancel(list(writes))
         for frame in frames:
             frame.cancel(client)
-        raise
-    if failures:
-        raise SeriesError(failures, len(results))
-    return [results[s] for s in steps]
+
+    return _collect(job, writes, results, cancel)

@@ -383,17 +383,12 @@ def load_camera_path(path: str | os.PathLike, size: Sequence[int] = (640, 480)) 
 
 def transfer_function(settings: RenderSettings, domain: Domain):  # noqa: ANN201
     """The native TransferFunction, built as `python -m amrstitch render` builds it."""
-    from .. import TransferFunction, colormaps, defaults
-    from ..cli import slab_opacity, stops_rgba
+    from .. import TransferFunction, defaults
+    from ..cli import ramp_table, slab_opacity
 
     vmin, vmax = settings.range if settings.range else domain.value_range
     scale = "log" if settings.log else "linear" if settings.linear else domain.scale
-    if settings.colormap:
-        rgba = stops_rgba(colormaps.preset_stops(settings.colormap))
-    else:
-        rgba = stops_rgba()
-    if settings.contours:
-        rgba[:, 3] = colormaps.contour_alpha(np.linspace(0, 1, len(rgba)), settings.contours)
+    rgba = ramp_table(settings.colormap, settings.contours)
     rgba[:, 3] = slab_opacity(rgba[:, 3], settings.density)
     return TransferFunction(rgba, vmin, vmax, scale, defaults.domain_size(domain.lo, domain.hi))
 
