@@ -11,17 +11,13 @@ from amrstitch import series
 from . import dataset, render_job, series_boxes, series_steps
 
 
-class AMR_OT_reload(bpy.types.Operator):
+class AMR_OT_reload(render_job.DatasetOperator, bpy.types.Operator):
     """Read the active dataset's files again (the next render and the boxes use what is
     on disk now)"""
 
     bl_idname = "amr.reload"
     bl_label = "Reload"
     bl_options = {"REGISTER"}
-
-    @classmethod
-    def poll(cls, context: bpy.types.Context) -> bool:
-        return render_job.poll_dataset(cls, context)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         coll = render_job.active_dataset(context.scene)
@@ -39,7 +35,7 @@ class AMR_OT_reload(bpy.types.Operator):
         return {"FINISHED"}
 
 
-class AMR_OT_relocate(bpy.types.Operator, ImportHelper):
+class AMR_OT_relocate(render_job.DatasetOperator, bpy.types.Operator, ImportHelper):
     """Point the active dataset at its data's new place: pick any of its files (or
     plotfile folders) there; the steps are found by name"""
 
@@ -48,10 +44,6 @@ class AMR_OT_relocate(bpy.types.Operator, ImportHelper):
     bl_options = {"REGISTER", "UNDO"}
 
     filter_glob: StringProperty(default="*", options={"HIDDEN"})
-
-    @classmethod
-    def poll(cls, context: bpy.types.Context) -> bool:
-        return render_job.poll_dataset(cls, context)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         coll = render_job.active_dataset(context.scene)

@@ -7,7 +7,7 @@ from . import auto_defaults, dataset, render_job
 from .properties import KEY_PATH
 
 
-class AMR_OT_reset_range(bpy.types.Operator):
+class AMR_OT_reset_range(render_job.DatasetOperator, bpy.types.Operator):
     """Set the transfer function's value range from the field's data"""
 
     bl_idname = "amr.reset_range"
@@ -28,10 +28,6 @@ class AMR_OT_reset_range(bpy.types.Operator):
         ),  # fmt: skip
         default="DISTRIBUTION",
     )
-
-    @classmethod
-    def poll(cls, context: bpy.types.Context) -> bool:
-        return render_job.poll_dataset(cls, context)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         coll = render_job.active_dataset(context.scene)

@@ -5,17 +5,13 @@ import bpy
 from . import framing, render_job
 
 
-class AMR_OT_frame_camera(bpy.types.Operator):
+class AMR_OT_frame_camera(render_job.DatasetOperator, bpy.types.Operator):
     """Move the scene camera (a new one if there is none) so that it sees the whole
     domain of the active dataset with a margin; its orientation and lens are kept"""
 
     bl_idname = "amr.frame_camera"
     bl_label = "Frame Camera"
     bl_options = {"REGISTER", "UNDO"}
-
-    @classmethod
-    def poll(cls, context: bpy.types.Context) -> bool:
-        return render_job.poll_dataset(cls, context)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         coll = render_job.active_dataset(context.scene)

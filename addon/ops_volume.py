@@ -103,7 +103,7 @@ def send_to_volume(
     return obj, reports
 
 
-class AMR_OT_to_volume(bpy.types.Operator):
+class AMR_OT_to_volume(render_job.DatasetOperator, bpy.types.Operator):
     """Sample the dataset onto a sparse OpenVDB grid and add it as a Volume object, so
     Cycles and EEVEE light it, shadow it and move it with the scene (an approximation
     of the AMR renderer's image: the voxel size is its knob)"""
@@ -146,10 +146,6 @@ class AMR_OT_to_volume(bpy.types.Operator):
         default="//amr_volumes/",
         subtype="DIR_PATH",
     )
-
-    @classmethod
-    def poll(cls, context: bpy.types.Context) -> bool:
-        return render_job.poll_dataset(cls, context)
 
     def execute(self, context: bpy.types.Context) -> set[str]:
         coll = render_job.active_dataset(context.scene)

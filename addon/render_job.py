@@ -55,6 +55,14 @@ def poll_dataset(cls: type, context: bpy.types.Context) -> bool:
     return False
 
 
+class DatasetOperator:
+    """Mixin of operators on the active dataset: greyed out, with the reason, without one."""
+
+    @classmethod
+    def poll(cls, context: bpy.types.Context) -> bool:
+        return poll_dataset(cls, context)
+
+
 def snapshot(
     scene: bpy.types.Scene,
     coll: bpy.types.Collection | None = None,

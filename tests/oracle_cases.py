@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import oracle
@@ -38,10 +37,7 @@ import oracle
 import amrstitch
 
 from amr_cases import case, dual_domain, smooth_field
-
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
-if not DATA.exists():
-    DATA = Path("/work/shared/data")
+from shared_data import DATA
 
 FLOAT32 = 2e-6
 # FACES allowance per generated layout (measured max times about 1.5; see the module

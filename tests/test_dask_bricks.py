@@ -24,10 +24,8 @@ from amrstitch.distributed.kdtree import Brick, brick_cells, layout_of_hierarchy
 from amrstitch.io.plotfile import read_header
 
 from amr_cases import case
+from shared_data import DATA
 
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
-if not DATA.exists():
-    DATA = Path("/work/shared/data")
 SHARED = ["amrex/plt2_F", "amrex/plt_eb_3d", "amrclaw/euler_3d_radial_r22/fort.q0003"]
 GENERATED = ["touching", "mixed_2_4", "deep", "boundary", "lshape_r3"]
 COUNTS = [2, 3, 4, 8]

@@ -4,11 +4,8 @@ speed, and on a LocalCluster of two worker processes (compositing tree on the wo
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
-from distributed import Client, LocalCluster
 
 import amrstitch
 from amrstitch.distributed import CameraSpec, RenderSettings
@@ -16,10 +13,8 @@ from amrstitch.distributed.bricks import plan, render_bricked
 from amrstitch.distributed.settings import transfer_function
 
 from amr_cases import case, smooth_field
+from shared_data import DATA
 
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
-if not DATA.exists():
-    DATA = Path("/work/shared/data")
 SIZE = (36, 28)
 COUNTS = [2, 3, 4, 8]
 # Views as (direction from the centre in units of the domain's radius, fov or None for an
@@ -123,13 +118,6 @@ def test_wrong_view_order_is_caught():
     finally:
         mod.composite_parts = original
     assert np.abs(good - ref).max() <= 1e-6 < np.abs(bad - ref).max()
-
-
-@pytest.fixture(scope="module")
-def client():
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=":0") as cluster, Client(cluster) as c:  # fmt: skip
-        yield c
 
 
 def test_bricks_on_local_cluster_equal_whole(tmp_path, client):

@@ -16,7 +16,6 @@ import numpy as np
 import OpenImageIO as oiio
 import psutil
 import pytest
-from distributed import Client, LocalCluster
 
 import amrstitch
 from amrstitch.cli import main
@@ -34,10 +33,8 @@ from amrstitch.distributed import (
 from amrstitch.distributed.series import describe_step
 
 from amr_cases import build, case_boxes, smooth_field
+from shared_data import DATA
 
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
-if not DATA.exists():
-    DATA = Path("/work/shared/data")
 CLAW = DATA / "amrclaw" / "euler_3d_radial_r22"
 SIZE = (40, 30)
 
@@ -64,13 +61,6 @@ def series(tmp: Path, count: int = 3) -> list[str]:
         amrstitch.save_npz(build(boxes, ratios, field=field), p)
         paths.append(str(p))
     return paths
-
-
-@pytest.fixture(scope="module")
-def client():
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                      dashboard_address=":0") as cluster, Client(cluster) as c:  # fmt: skip
-        yield c
 
 
 def test_frames_equal_serial_and_render_command(tmp_path, client):

@@ -1,16 +1,13 @@
 """Watertight on the shared real datasets (needs amrstitch.load from the readers)."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from test_render_cases import dual_box
 
 import amrstitch
 
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
-if not DATA.exists():
-    DATA = Path("/work/shared/data")
+from shared_data import DATA
+
 FILES = [
     "amrclaw/euler_3d_radial_r22/fort.q0003",
     "amrclaw/euler_3d_radial_r22/fort.q0000",
