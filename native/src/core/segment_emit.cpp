@@ -106,6 +106,8 @@ void SegmentEmitter::emit_march(const PassItem& it, const std::vector<uint64_t>&
             // that fill them).
             cuts_.clear();
             for (const HoleInfo* ho : holes_) {
+                // The hole's screen bounds hold every ray that can meet it.
+                if (x < ho->x0 || x > ho->x1 || y < ho->y0 || y > ho->y1) continue;
                 double ha, hb;
                 if (!lattice_box_interval(ray, ho->box, ha, hb)) continue;
                 ha = std::max(ha, ta);
