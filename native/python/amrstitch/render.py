@@ -209,9 +209,11 @@ def render(
     progressive=False computes only the last (complete) pass.
     check_watertight=True also projects the cells that are transparent under ``tf`` and
     checks that every pixel's ray segments chain into one: ``stats["unchained_pixels"]``
-    counts the pixels that do not (it is None when unchecked). The image is the same bit
-    for bit either way; the check costs time (1.1-1.4x on the shared datasets at 512x512
-    in bench/common.py's view and transfer function).
+    counts the pixels that do not (it is None when unchecked): a gap, or a chain end that
+    is not the ray's own limit, inside the pass's mesh (its outer boundary included). The
+    image is the same bit for bit either way; the check costs time (about 3x for all
+    passes of a 2.2M-cell generated shell at 512x512: it locates both ends of every chain
+    in the mesh and builds the mesh of each top-down partial pass).
     depth: (H, W) distances along each camera ray where the ray ends (inf: no limit).
     clip: a world box ((x0, y0, z0), (x1, y1, z1)) or an (H, W, 2) array of per-pixel
     [t_near, t_far]; see the module docstring for how cut cells composite exactly.

@@ -5,55 +5,37 @@
 
 namespace amrstitch {
 
-bool inside_dual(const Hierarchy& h, int level, const Vec3& p) {
-    const Vec3& dx = h.level(level).dx;
-    Index3 i;
-    for (int a = 0; a < 3; ++a) {
-        // Frame 0 is the low corner of index frame_lo (hierarchy.h): p / dx stays small
-        // and exact however large the domain's indices; frame_lo is added as an integer.
-        const double q = p[a] / dx[a] - 0.5;
-        if (!(std::fabs(q) < 1e18)) return false;
-        i[a] = h.level(level).frame_lo[a] + static_cast<int64_t>(std::floor(q));
-    }
-    for (int c = 0; c < 8; ++c) {
-        const Index3 j{i[0] + (c & 1), i[1] + ((c >> 1) & 1), i[2] + ((c >> 2) & 1)};
-        if (!h.find(level, j).valid()) return false;
-    }
-    return true;
-}
-
 namespace {
+
 Vec3 at(const Ray& ray, double t) {
     return {ray.o[0] + t * ray.d[0], ray.o[1] + t * ray.d[1], ray.o[2] + t * ray.d[2]};
 }
-}  // namespace
 
-bool ChainCheck::gap_is_crack(const Ray& ray, double t0, double t1, int level,
-                              bool complete) const {
-    const Vec3 p = at(ray, 0.5 * (t0 + t1));
-    return complete ? mesh_->holds(p) : inside_dual(*h_, level, p);
+bool gap_is_crack(const Ray& ray, double t0, double t1, const PassMesh& pass) {
+    return pass.mesh->holds(at(ray, 0.5 * (t0 + t1)), pass.min_level);
 }
 
 // A chain may end at the ray's own limits (near and far plane, depth, clip range); any
-// other end must be the mesh's outer boundary, so the point `step` past it (in the
-// direction away from the chain) lies outside the mesh.
-bool ChainCheck::end_is_crack(const Ray& ray, double t, double step) const {
+// other end must be the mesh's outer boundary, so the point `step` past it (away from
+// the chain) lies outside the mesh. Frame units are finest cells: a step of 1e-6 of one
+// is far above the rounding of t and far below any cell.
+bool end_is_crack(const Ray& ray, double t, double step, const PassMesh& pass) {
     const double lo = std::max(ray.tmin, ray.cut0), hi = std::min(ray.tmax, ray.cut1);
-    // Frame units are finest cells: 1e-6 of one is far above rounding of t, far below
-    // any cell.
     const double slack = 1e-9 * (1.0 + std::fabs(t));
     if (t <= lo + slack || t >= hi - slack) return false;
-    return mesh_->holds(at(ray, t + step));
+    return pass.mesh->holds(at(ray, t + step), pass.min_level);
 }
+
+constexpr double kStep = 1e-6;
+
+}  // namespace
 
 // Every segment is an edge t0 -> t1 between t values; they chain iff every t value is
 // entered as often as it is left, except the first start and the last end. This accepts
 // links of zero or inverted length at grazed edges (their t values come bit-identical
 // from the neighbours) in any order. An unbalanced pair "end, then start" is a gap, a
 // crack where the pass must tile (gap_is_crack); any other imbalance is an overlap.
-bool ChainCheck::chained(const Segment* b, const Segment* e, const Ray& ray, int level,
-                         bool complete) {
-    constexpr double kStep = 1e-6;
+bool ChainCheck::chained(const Segment* b, const Segment* e, const Ray& ray, const PassMesh& pass) {
     if (e == b) return true;
     // The common case: no links, and sorted segments meet end to start exactly.
     bool links = b->flags != 0;
@@ -63,8 +45,7 @@ bool ChainCheck::chained(const Segment* b, const Segment* e, const Ray& ray, int
         meet &= s[-1].t1 == s->t0;
     }
     if (meet && !links) {
-        return !complete ||
-               (!end_is_crack(ray, b->t0, -kStep) && !end_is_crack(ray, e[-1].t1, kStep));
+        return !end_is_crack(ray, b->t0, -kStep, pass) && !end_is_crack(ray, e[-1].t1, kStep, pass);
     }
     auto& nodes = nodes_;
     nodes.clear();
@@ -123,16 +104,16 @@ bool ChainCheck::chained(const Segment* b, const Segment* e, const Ray& ray, int
             return false;  // two starts or two ends in a row: overlap
         } else if (bal == -1) {
             // prev was an end at prev_t: a gap up to t.
-            if (gap_is_crack(ray, prev_t, t, level, complete)) return false;
+            if (gap_is_crack(ray, prev_t, t, pass)) return false;
         }
-        if (!seen && complete && end_is_crack(ray, t, -kStep)) return false;
+        if (!seen && end_is_crack(ray, t, -kStep, pass)) return false;
         seen = true;
         prev = bal;
         prev_t = t;
     }
     if (!seen) return true;
     if (prev != 1) return false;
-    return !complete || !end_is_crack(ray, prev_t, kStep);
+    return !end_is_crack(ray, prev_t, kStep, pass);
 }
 
 }  // namespace amrstitch

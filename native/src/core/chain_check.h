@@ -1,9 +1,9 @@
 // The chain check (DESIGN.md section 5): after all cells of a pass are projected, every
-// pixel's segments must chain into one piece. A gap counts as a crack only where the
-// pass's cells must tile: in a complete pass (all levels) that is the mesh itself, outer
-// boundary included (Mesh::holds at the gap's middle and just past the chain's two
-// ends, unless an end is the ray's own limit), so a ray's rendered length equals its
-// length inside the mesh; in a partial pass, the dual box of its coarsest level.
+// pixel's segments must chain into one piece, from where the ray enters the pass's mesh
+// to where it leaves it. A gap, or a chain end that is not the ray's own limit, is a
+// crack when the point in the gap's middle, or just past the end, lies inside the pass's
+// mesh (Mesh::holds), outer boundary included, so a ray's rendered length equals its
+// length inside the mesh.
 #pragma once
 
 #include <cstddef>
@@ -17,21 +17,21 @@
 
 namespace amrstitch {
 
-// Is p inside some lattice cube of `level` whose 8 corners are cells of that level?
-bool inside_dual(const Hierarchy& h, int level, const Vec3& p);
+// The cells a pass shows, for point location: the levels >= min_level of `mesh`'s
+// complete mesh (a bottom-up pass, or the complete one), or the whole of `mesh` built up
+// to the pass's finest level (a top-down partial pass).
+struct PassMesh {
+    const Mesh* mesh = nullptr;
+    int min_level = 0;
+};
 
 class ChainCheck {
   public:
-    explicit ChainCheck(const Mesh& mesh) : mesh_(&mesh), h_(&mesh.hierarchy()) {}
-    // Do the segments [b, e) of one pixel (sorted along the ray) chain into one piece?
-    // `level`: the pass's coarsest level; `complete`: the pass renders the whole mesh.
-    bool chained(const Segment* b, const Segment* e, const Ray& ray, int level, bool complete);
+    // Do the segments [b, e) of one pixel (sorted along the ray) chain into one piece
+    // that spans the pass's mesh?
+    bool chained(const Segment* b, const Segment* e, const Ray& ray, const PassMesh& pass);
 
   private:
-    bool gap_is_crack(const Ray& ray, double t0, double t1, int level, bool complete) const;
-    bool end_is_crack(const Ray& ray, double t, double step) const;
-    const Mesh* mesh_;
-    const Hierarchy* h_;
     std::vector<std::pair<double, int>> nodes_;
     std::vector<double> tvals_;
     std::vector<size_t> parent_;

@@ -468,9 +468,9 @@ double Mesh::sample(const Vec3& p, int* level) const {
     return std::numeric_limits<double>::quiet_NaN();
 }
 
-bool Mesh::holds(const Vec3& p) const {
+bool Mesh::holds(const Vec3& p, int min_level) const {
     if (far_outside(p)) return false;
-    for (int l = max_level_; l >= 0; --l) {
+    for (int l = max_level_; l >= min_level; --l) {
         Index3 c;
         Vec3 t;
         lattice_position(l, p, c, t);

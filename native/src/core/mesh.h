@@ -96,6 +96,7 @@ class Mesh {
     Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level, int threads = 0);
 
     const Hierarchy& hierarchy() const { return *hierarchy_; }
+    const std::shared_ptr<const Hierarchy>& shared_hierarchy() const { return hierarchy_; }
     int max_level() const { return max_level_; }
 
     const std::vector<RegularRegion>& regular_regions() const { return regions_; }
@@ -112,11 +113,11 @@ class Mesh {
     double sample(const Vec3& p, int* level = nullptr) const;
     // Number of complete-mesh cells containing p (1 inside the tiling, 0 outside).
     int containing_cells(const Vec3& p) const;
-    // Is p inside the complete mesh, decided as the renderer's rules decide boundaries
-    // (regular cubes half-open, like rule 1's slabs) or, in explicit cells, only strictly
-    // inside (1e-9 of the parameter cube)? A point just past a chain's end that this
-    // holds is a crack. Used by the chain check; thread-safe.
-    bool holds(const Vec3& p) const;
+    // Is p inside a complete-mesh cell of level >= min_level, decided as the renderer's
+    // rules decide boundaries (regular cubes half-open, like rule 1's slabs) or, in
+    // explicit cells, only strictly inside (1e-9 of the parameter cube)? A point just past
+    // a chain's end that this holds is a crack. Used by the chain check; thread-safe.
+    bool holds(const Vec3& p, int min_level = 0) const;
 
     CellCounts counts() const;  // complete mesh only
     double volume() const;      // complete mesh only, in frame units (world: * scale^3)

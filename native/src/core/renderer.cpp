@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 #include <utility>
 
@@ -25,7 +26,7 @@ struct Worker {
     PassStats stats;
     Worker(const Mesh& mesh, const DualBlocks& blocks, const PassPlan& plan, bool keep_empty,
            bool exact_faces)
-        : sink(keep_empty), emitter(mesh, blocks, plan, exact_faces), check(mesh) {}
+        : sink(keep_empty), emitter(mesh, blocks, plan, exact_faces) {}
 };
 
 void check_range(const RayRange& r, size_t npix) {
@@ -136,12 +137,16 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     PassResult result;
     result.levels = pass_levels(pass);
     const PassLevels pl = pass_levels_of(settings_.order, pass, finest_);
-    // A complete pass must cover the level-0 dual box; a partial bottom-up pass (levels
-    // c..L) must cover the dual of its coarsest level c.
-    const int check_level = pl.coarsest;
-    const bool complete_pass =
-        pl.coarsest == 0 && pl.finest == finest_ && finest_ == mesh_.max_level();
     const bool check = settings_.check_watertight;
+    // The chain check locates points in the pass's own mesh: the complete mesh's levels
+    // c..L for a bottom-up pass (the complete pass among them); for a top-down partial
+    // pass (levels 0..k) the mesh of those levels, built for the check only.
+    PassMesh pass_mesh{&mesh_, pl.coarsest};
+    std::unique_ptr<Mesh> partial;
+    if (check && pl.finest < mesh_.max_level()) {
+        partial = std::make_unique<Mesh>(mesh_.shared_hierarchy(), pl.finest, settings_.threads);
+        pass_mesh = {partial.get(), 0};
+    }
 
     const PassPlan plan = plan_pass(mesh_, blocks_, camera_, tf_, settings_, pl);
     const TileGrid grid(camera_.width(), camera_.height(), settings_.tile_size);
@@ -210,8 +215,7 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
                             result.debug_items.emplace_back(it.kind, it.index);
                         }
                     }
-                    if (check &&
-                        !wk.check.chained(b, e, tile.rays[p], check_level, complete_pass)) {
+                    if (check && !wk.check.chained(b, e, tile.rays[p], pass_mesh)) {
                         ++wk.stats.unchained_pixels;
                     }
                     const size_t o = (static_cast<size_t>(y) * W + x) * 4;
