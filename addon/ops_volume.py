@@ -103,7 +103,7 @@ def send_to_volume(
     return obj, reports
 
 
-class AMR_OT_to_volume(bpy.types.Operator):
+class AMR_OT_to_volume(render_job.DatasetOperator, bpy.types.Operator):
     """Sample the dataset onto a sparse OpenVDB grid and add it as a Volume object, so
     Cycles and EEVEE light it, shadow it and move it with the scene (an approximation
     of the AMR renderer's image: the voxel size is its knob)"""
@@ -147,13 +147,6 @@ class AMR_OT_to_volume(bpy.types.Operator):
         subtype="DIR_PATH",
     )
 
-    @classmethod
-    def poll(cls, context: bpy.types.Context) -> bool:
-        if render_job.active_dataset(context.scene) is None:
-            cls.poll_message_set("Import an AMR dataset first (File > Import > AMR Hierarchy)")
-            return False
-        return True
-
     def execute(self, context: bpy.types.Context) -> set[str]:
         coll = render_job.active_dataset(context.scene)
         try:
@@ -186,11 +179,4 @@ class AMR_OT_to_volume(bpy.types.Operator):
 _CLASSES = (AMR_OT_to_volume,)
 
 
-def register() -> None:
-    for cls in _CLASSES:
-        bpy.utils.register_class(cls)
-
-
-def unregister() -> None:
-    for cls in reversed(_CLASSES):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(_CLASSES)

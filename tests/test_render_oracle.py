@@ -3,8 +3,8 @@
 Every render path is compared with the oracle, which ray-marches the interpolant
 (``Mesh.sample``, or an analytic field) with fine midpoint steps and composites front to
 back in NumPy. Tolerances: see tests/oracle_cases.py (4x the oracle's Richardson error
-estimate, plus a stated allowance for today's triangle-split faces and for the linear
-mapping, plus float32 rounding).
+estimate, plus a stated allowance for the linear mapping and one partial pass, plus
+float32 rounding; the faces, exact by default, need none).
 """
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ import numpy as np
 import oracle
 import pytest
 from oracle_cases import (
-    FACES,
     FLOAT32,
     LINEAR,
     PASSES,
@@ -29,7 +28,7 @@ from test_camera import blender_like_projection
 
 import amrstitch
 
-from amr_cases import CASES, case, dual_domain, linear_field
+from amr_cases import CASES, build, case, dual_domain, linear_field, scaled
 
 # --- the oracle itself ------------------------------------------------------------------
 
@@ -141,7 +140,7 @@ def test_oracle_converges_at_second_order():
 @pytest.mark.parametrize("name", CASES)
 @pytest.mark.parametrize("mapping", ["exact", "linear"])
 def test_generated_layout_matches_oracle(name, mapping):
-    allowance = FACES[name] + (LINEAR if mapping == "linear" else 0.0)
+    allowance = LINEAR if mapping == "linear" else 0.0
     v = View(name, mapping=mapping, allowance=allowance)
     diff, tol, r = compare(v)
     assert diff <= tol, (name, mapping, diff, tol)
@@ -157,7 +156,7 @@ def test_generated_layout_matches_oracle(name, mapping):
 
 
 def test_background_is_composited_behind_the_volume():
-    v = View("lshape_r2", background=(0.2, 0.3, 0.4, 1.0), allowance=FACES["lshape_r2"])
+    v = View("lshape_r2", background=(0.2, 0.3, 0.4, 1.0))
     diff, tol, _ = compare(v)
     assert diff <= tol, (diff, tol)
 
@@ -170,7 +169,7 @@ def test_background_is_composited_behind_the_volume():
 )
 def test_each_progressive_pass_matches_oracle(order, index):
     # mixed_2_4 has three levels; pass 2 of either order is the complete image (above).
-    # Bottom-up pass 1 differs by up to 1.2e-4 today: allowance PASSES (faces, as above).
+    # Bottom-up pass 0 (the finest level alone) needs PASSES (oracle_cases.py).
     v = View("mixed_2_4", order=order, pass_index=index, allowance=PASSES)
     diff, tol, r = compare(v)
     assert diff <= tol, (order, index, diff, tol)
@@ -188,7 +187,6 @@ def test_level_weights_match_oracle(order, index):
         pass_index=index,
         level_opacity=(0.4, 1.6, 0.7),
         level_saturation=(0.2, 1.0, 3.0),
-        allowance=PASSES,
     )
     diff, tol, _ = compare(v)
     assert diff <= tol, (order, index, diff, tol)
@@ -213,11 +211,6 @@ def _axis_view(name: str, axis: int, size: int = 32):
     return h, (lo, hi), cam, tf
 
 
-# Triangle-split faces today (measured 6.7e-6, 3.4e-6 and 1.8e-6 on these views);
-# tighten when exact faces land. A 1-iteration Newton solve errs by 2e-5 to 5e-5 here.
-EXACT_FACES = 1e-5
-
-
 @pytest.mark.parametrize("name, axis", [("mixed_2_4", 0), ("mixed_2_4", 1), ("lshape_r3", 2)])
 def test_exact_mapping_reproduces_a_linear_field(name, axis):
     # A field linear in x, y, z is reproduced exactly by the interpolant in every cell
@@ -228,7 +221,10 @@ def test_exact_mapping_reproduces_a_linear_field(name, axis):
     img = amrstitch.render_image(
         amrstitch.Mesh(h), cam, tf, samples_per_cell=64, mapping="exact"
     ).image
-    tol = 4 * ref.error.max() + EXACT_FACES + FLOAT32
+    # No allowance: with exact faces the differences are 1.7e-7 to 7.5e-7 against a
+    # sampling tolerance of 2.4e-6 to 3.7e-6 (the triangle split was off by up to 6.7e-6;
+    # a 1-iteration Newton solve errs by 2e-5 to 5e-5 here).
+    tol = 4 * ref.error.max() + FLOAT32
     diff = np.abs(img - ref.image).max()
     assert diff <= tol, (name, axis, diff, tol)
 
@@ -252,15 +248,76 @@ def test_riemann_sums_converge_at_second_order(name, axis):
     assert errs[0] / errs[1] > 3.2 and errs[1] / errs[2] > 3.2, errs
 
 
+# --- the linear mapping: where it samples inside stitch cells ---------------------------
+
+
+def _x_field(x, y, z):
+    return 1.0 + 2.0 * x + 0.0 * (y + z)
+
+
+def _x_slab(r: int) -> amrstitch.Hierarchy:
+    """Level 1 over level-0 cells 5..9 in x and the whole domain in y and z: the only
+    level transitions are the two faces normal to x."""
+    return build([(1, *scaled(r, (5, 0, 0), (9, 15, 15)))], [r], field=_x_field)
+
+
+# Cube-parameter bits of a cell's corners (corner c: u = c & 1, v = c >> 1 & 1, w = c >> 2
+# & 1, as the trilinear weights take them) and a constant: x affine in (u, v, w).
+_AFFINE = np.array([[c & 1, c >> 1 & 1, c >> 2 & 1, 1] for c in range(8)], float)
+
+
+@pytest.mark.parametrize("r", [2, 3, 4])
+@pytest.mark.parametrize("mapping", ["linear", "exact"])
+def test_stitch_cells_are_sampled_at_slab_midpoints(r, mapping):
+    # The LINEAR allowance (up to 1.05e-3) hides where mapping="linear" samples stitch
+    # cells. Here it is not needed: on a slab refined across the whole y-z extent every
+    # stitch cell's corner x is affine in its cube parameters (checked below), so with a
+    # field of x alone the interpolant there is f(x) and linear parameters between entry
+    # and exit give f at the ray's own points, exactly as the exact mapping does. What
+    # is left is the midpoint rule: its O(ds^2) error bounds the tolerance, while
+    # samples off the slab midpoints of the stitch cells (box cells keep theirs) add
+    # O(ds) at both transitions, in the same direction (f grows along every ray).
+    h = _x_slab(r)
+    m = amrstitch.Mesh(h)
+    x = m._explicit_cell_arrays()[0][:, :, 0]  # (cells, 8 corners)
+    fit = np.linalg.lstsq(_AFFINE, x.T, rcond=None)[0]
+    assert len(x) > 1000 and np.abs(_AFFINE @ fit - x.T).max() < 1e-12
+
+    lo, hi = dual_domain(h)
+    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    d = np.array([1.0, 0.01, 0.007])  # along x, a little off the lattice planes
+    # Ortho height 1 of the 1.5 wide y-z extent: the rays stay clear of the boundary
+    # slivers where level 1 meets the domain's y and z faces.
+    cam = amrstitch.Camera.orthographic(c + 3 * ext * d, c, (0, 0, 1), 1.0, 10, 10)
+    vlo, vhi = _x_field(lo[0], 0.0, 0.0), _x_field(hi[0], 0.0, 0.0)
+    tf = amrstitch.TransferFunction([[1, 0, 0, 0.2], [0, 0, 1, 0.5]], vlo, vhi, unit=ext / 2)
+    n = 16
+    rendered = amrstitch.render_image(m, cam, tf, samples_per_cell=n, mapping=mapping)
+    assert rendered.stats["explicit_cells"] > 0
+
+    scene = oracle.analytic_scene(_x_field, lo, hi)
+    ref = oracle.render(scene, cam, tf, step=1e-3)
+    # The renderer's longest slab: no cell is longer in x than a level-0 cell, and a
+    # ray's chord is its x extent times |d| / d_x. The oracle's Richardson estimate at
+    # that step is the size of a midpoint rule's error there (the renderer's slabs are
+    # no longer); 4x as in oracle_cases.
+    ds_max = h.dx(0)[0] * np.linalg.norm(d) / d[0] / n
+    coarse = oracle.render(scene, cam, tf, step=ds_max)
+    tol = 4 * (coarse.error.max() + ref.error.max()) + FLOAT32
+    diff = np.abs(rendered.image - ref.image).max()
+    assert diff <= tol, (r, mapping, diff, tol)
+    assert tol < LINEAR / 20 and rendered.image[..., 3].min() > 0.2
+
+
 # --- the shared real data ---------------------------------------------------------------
 
 FRAME3 = "amrclaw/euler_3d_radial_r22/fort.q0003"
 SHARED = [
     # Stitch cells and dual blocks of a real AMRClaw run; fine boxes at the domain
-    # boundary (outer faces of the sliver are triangle-split today: allowance).
-    View(FRAME3, allowance=3e-4, note="amrclaw frame 3"),
-    View(FRAME3, scale="log", allowance=3e-4, note="log scale"),
-    View(FRAME3, order="bottom-up", pass_index=0, allowance=3e-4),
+    # boundary, whose outer faces the triangle split misplaced (it needed 3e-4).
+    View(FRAME3, note="amrclaw frame 3"),
+    View(FRAME3, scale="log", note="log scale"),
+    View(FRAME3, order="bottom-up", pass_index=0),
     # Every level covers the whole domain: only dual hexahedra (regular regions and dual
     # blocks), where both mappings are exact: no allowance.
     View("amrex/plt2_F"),
@@ -268,7 +325,7 @@ SHARED = [
     View("amrex/plt2_F", order="top-down", pass_index=1),
     # (1.3, -1.7, 1.1) sends one ray of 24x24 through a corner of the mesh for 6e-5,
     # less than an oracle step (oracle.py: such a sliver can be missed); look past it.
-    View("amrex/plt_eb_3d", direction=(1.3, -1.7, 1.2), allowance=3e-4),
+    View("amrex/plt_eb_3d", direction=(1.3, -1.7, 1.2)),
 ]
 
 
@@ -305,7 +362,7 @@ def test_depth_limit_matches_oracle():
         mesh(v.data), cam, tf, samples_per_cell=v.samples, mapping="exact", depth=depth
     ).image
     full = amrstitch.render_image(mesh(v.data), cam, tf, samples_per_cell=v.samples).image
-    tol = 4 * ref.error.max() + PASSES + FLOAT32
+    tol = 4 * ref.error.max() + FLOAT32
     diff = np.abs(img - ref.image).max()
     assert diff <= tol, (diff, tol)
     assert np.abs(img - full).max() > 100 * tol  # the limit matters in this view
@@ -327,6 +384,6 @@ def test_clip_box_matches_oracle():
         mesh(v.data), cam, tf, samples_per_cell=v.samples, mapping="exact",
         clip=(tuple(box[0]), tuple(box[1])),
     ).image  # fmt: skip
-    tol = 4 * ref.error.max() + PASSES + FLOAT32
+    tol = 4 * ref.error.max() + FLOAT32
     diff = np.abs(img - ref.image).max()
     assert diff <= tol, (diff, tol)

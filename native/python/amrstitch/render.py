@@ -133,7 +133,7 @@ def render_settings(
     order: OrderName = "top-down",
     samples_per_cell: int = 2,
     mapping: MappingName = "linear",
-    faces: FacesName = "triangles",
+    faces: FacesName = "exact",
     quality: Literal["reference"] | None = None,
     threads: int = 0,
     background: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
@@ -178,7 +178,7 @@ def render(
     order: OrderName = "top-down",
     samples_per_cell: int = 2,
     mapping: MappingName = "linear",
-    faces: FacesName = "triangles",
+    faces: FacesName = "exact",
     quality: Literal["reference"] | None = None,
     threads: int = 0,
     control: RenderControl | None = None,
@@ -197,19 +197,23 @@ def render(
     the finest j+1 levels. The last pass of both orders is the complete image.
     level_opacity / level_saturation: per-level weights on the base transfer function
     (missing levels: 1). mapping: "linear" (paper) or "exact" (inverse trilinear map).
-    faces: "triangles" (default) splits each face of a stitch or border cell into two
-    triangles (the paper's approximation); "exact" meets those cells at the bilinear
-    patches the interpolant has, so the image is the interpolant's (bench/TRADEOFF.md
-    has the cost and the error of both).
+    faces: "exact" (default) meets stitch and border cells at the bilinear patches the
+    interpolant has, so the image is the interpolant's; "triangles" splits each face
+    into two triangles (the paper's approximation: a few per cent faster, off by the
+    slivers between patch and triangles; bench/TRADEOFF.md has the cost and error of
+    both). With "triangles", check_watertight also reports the pixels whose rays meet
+    those slivers at the mesh's outer boundary (there the split leaves gaps or overhangs).
     quality="reference" means samples_per_cell=REFERENCE_SAMPLES, mapping="exact" and
     faces="exact".
     threads=0 uses every core. background: premultiplied RGBA behind the volume.
     progressive=False computes only the last (complete) pass.
     check_watertight=True also projects the cells that are transparent under ``tf`` and
     checks that every pixel's ray segments chain into one: ``stats["unchained_pixels"]``
-    counts the pixels that do not (it is None when unchecked). The image is the same bit
-    for bit either way; the check costs time (1.1-1.4x on the shared datasets at 512x512
-    in bench/common.py's view and transfer function).
+    counts the pixels that do not (it is None when unchecked): a gap, or a chain end that
+    is not the ray's own limit, inside the pass's mesh (its outer boundary included). The
+    image is the same bit for bit either way; the check costs time (about 3x for all
+    passes of a 2.2M-cell generated shell at 512x512: it locates both ends of every chain
+    in the mesh and builds the mesh of each top-down partial pass).
     depth: (H, W) distances along each camera ray where the ray ends (inf: no limit).
     clip: a world box ((x0, y0, z0), (x1, y1, z1)) or an (H, W, 2) array of per-pixel
     [t_near, t_far]; see the module docstring for how cut cells composite exactly.

@@ -1,6 +1,9 @@
 // The chain check (DESIGN.md section 5): after all cells of a pass are projected, every
-// pixel's segments must chain into one piece. A gap counts as a crack only inside the
-// dual box of the pass's coarsest level, the region its cells must tile.
+// pixel's segments must chain into one piece, from where the ray enters the pass's mesh
+// to where it leaves it. A gap, or a chain end that is not the ray's own limit, is a
+// crack when the point in the gap's middle, or just past the end, lies inside the pass's
+// mesh (Mesh::holds), outer boundary included, so a ray's rendered length equals its
+// length inside the mesh.
 #pragma once
 
 #include <cstddef>
@@ -8,22 +11,27 @@
 #include <vector>
 
 #include "core/hierarchy.h"
+#include "core/mesh.h"
 #include "core/ray_cell.h"
 #include "core/segment.h"
 
 namespace amrstitch {
 
-// Is p inside some lattice cube of `level` whose 8 corners are cells of that level?
-bool inside_dual(const Hierarchy& h, int level, const Vec3& p);
+// The cells a pass shows, for point location: the levels >= min_level of `mesh`'s
+// complete mesh (a bottom-up pass, or the complete one), or the whole of `mesh` built up
+// to the pass's finest level (a top-down partial pass).
+struct PassMesh {
+    const Mesh* mesh = nullptr;
+    int min_level = 0;
+};
 
 class ChainCheck {
   public:
-    explicit ChainCheck(const Hierarchy& h) : h_(&h) {}
-    // Do the segments [b, e) of one pixel (sorted along the ray) chain into one piece?
-    bool chained(const Segment* b, const Segment* e, const Ray& ray, int level);
+    // Do the segments [b, e) of one pixel (sorted along the ray) chain into one piece
+    // that spans the pass's mesh?
+    bool chained(const Segment* b, const Segment* e, const Ray& ray, const PassMesh& pass);
 
   private:
-    const Hierarchy* h_;
     std::vector<std::pair<double, int>> nodes_;
     std::vector<double> tvals_;
     std::vector<size_t> parent_;
