@@ -135,8 +135,8 @@ def test_blender_cli_defaults_only(tmp_path):
 
 
 def test_python_cli_defaults_only(tmp_path):
-    wheel = next((ROOT / "dist" / "wheels").glob(f"amrstitch-*-cp{sys.version_info[0]}"
-                                                  f"{sys.version_info[1]}-*.whl"))  # fmt: skip
+    py = f"cp{sys.version_info[0]}{sys.version_info[1]}"  # this machine's wheel, not a cross one
+    wheel = next((ROOT / "dist" / "wheels").glob(f"amrstitch-*-{py}-*linux*_x86_64.whl"))
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)  # the built wheel, not a dev build
     for name, path in DATASETS.items():
