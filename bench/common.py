@@ -113,15 +113,30 @@ def tf_for(h: amrstitch.Hierarchy, alpha_max: float = 0.9) -> amrstitch.Transfer
     median cell value, opacity rising to alpha_max at the 99.5th percentile. Its range
     ends a little above the largest value, because yt's tables return 0 at and outside
     their bounds where ours clamp; below the range both give alpha 0."""
-    vals = cell_values(h)
+    return tf_from_values(cell_values(h), bounding_box(h), alpha_max)
+
+
+def tf_by_volume(field: Callable, box, alpha_max: float = 0.9, n: int = 96, unit: float = 0.1):
+    """tf_for's placement with the percentiles taken by volume (the analytic field on a
+    uniform n^3 grid) rather than by cell count: on a hierarchy whose cells are mostly
+    fine cells in a thin shell, the cell median lies inside the shell and would leave
+    almost everything transparent. Opacity alpha_max per `unit` of the domain size (a
+    thin shell needs a short unit to be seen)."""
+    lo, hi = (np.asarray(v, float) for v in box)
+    axes = [lo[a] + (np.arange(n) + 0.5) / n * (hi[a] - lo[a]) for a in range(3)]
+    vals = field(*np.meshgrid(*axes, indexing="ij")).ravel()
+    return tf_from_values(vals, box, alpha_max, unit)
+
+
+def tf_from_values(vals: np.ndarray, box, alpha_max: float = 0.9, unit: float = 1.0):
     vals = vals[np.isfinite(vals)]
     vmax = float(vals.max())
     lo, top = (float(q) for q in np.percentile(vals, [50, 99.5]))
     hi = vmax + 1e-3 * (vmax - float(vals.min()))
     if not top > lo:
         top = hi
-    box_lo, box_hi = bounding_box(h)
-    unit = float(np.max(box_hi - box_lo))  # opacity per domain size: same look at any scale
+    box_lo, box_hi = box
+    unit *= float(np.max(box_hi - box_lo))  # per domain size: same look at any scale
     return make_tf(lo, hi, unit, alpha_max, ramp_end=(top - lo) / (hi - lo))
 
 
@@ -278,6 +293,10 @@ class YtView:
         src.num_samples = num_samples  # samples per cell crossing (yt default 10)
         src.transfer_function = yt_transfer_function(tf, view.depth)
         self.source = src
+        self.look(view)
+
+    def look(self, view: View) -> None:
+        """Point the camera at `view` (image size included); the bricks are kept."""
         cam = self.scene.camera
         cam.resolution = (view.width_px, view.height_px)
         # Compositing order: yt's plane-parallel rays start at back_center = focus -
@@ -300,6 +319,9 @@ class YtView:
         cam.width = self.ds.arr([wx, wy, view.depth], "code_length")
         cam.switch_orientation(normal_vector=view.eye - view.target, north_vector=view.up)
         self.view = view
+
+    def set_threads(self, threads: int) -> None:
+        self.source.num_threads = threads
 
     def build(self) -> None:
         """Bricks and vertex-centred data (ghost zones if asked): yt's one-time setup."""
