@@ -23,13 +23,13 @@
 
 namespace {
 
-constexpr int kN = 64;        // block side in values
-constexpr int kTable = 256;   // transfer-function entries
-constexpr int kLanes = 16;    // rays per packet
-constexpr float kDs = 0.5f;   // step in cells: two samples per cell crossing
+constexpr int kN = 64;       // block side in values
+constexpr int kTable = 256;  // transfer-function entries
+constexpr int kLanes = 16;   // rays per packet
+constexpr float kDs = 0.5f;  // step in cells: two samples per cell crossing
 
 struct Scene {
-    std::vector<float> v;             // kN^3 values in [0, 1]
+    std::vector<float> v;  // kN^3 values in [0, 1]
     float r[kTable], g[kTable], b[kTable], tau[kTable];
     float dir[3];
 };
@@ -65,8 +65,9 @@ inline float exp_neg(float x) {
     int ni = int(y);  // truncation; minus one below zero gives floor, no libm call
     ni -= float(ni) > y;
     float f = y - float(ni);
-    float p = 1.f + f * (0.6931472f + f * (0.2402265f + f * (0.05550411f +
-                                                             f * (0.009618129f + f * 0.001333355f))));
+    float p =
+        1.f + f * (0.6931472f +
+                   f * (0.2402265f + f * (0.05550411f + f * (0.009618129f + f * 0.001333355f))));
     int32_t bits = (ni + 127) << 23;
     float scale;
     std::memcpy(&scale, &bits, sizeof scale);
@@ -177,8 +178,8 @@ inline vf exp_neg_v(vf x) {
     vi ni = __builtin_convertvector(y, vi);
     ni += __builtin_convertvector(ni, vf) > y;  // true is -1: floor below zero
     vf f = y - __builtin_convertvector(ni, vf);
-    vf p = 1.f + f * (0.6931472f + f * (0.2402265f + f * (0.05550411f +
-                                                          f * (0.009618129f + f * 0.001333355f))));
+    vf p = 1.f + f * (0.6931472f +
+                      f * (0.2402265f + f * (0.05550411f + f * (0.009618129f + f * 0.001333355f))));
     vi bits = (ni + 127) << 23;
     vf scale;
     std::memcpy(&scale, &bits, sizeof scale);
