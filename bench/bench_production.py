@@ -203,14 +203,25 @@ def measure_memory(
 
 
 # ----------------------------------------------------------------------- measurement
-def pass_rate(stats: list[dict], spc: int, threads: int) -> dict:
+def pass_rate(stats: list[dict], spc: int, threads: int, cpu_s: float) -> dict:
+    """Samples per second per core by the passes' own wall seconds, and per CPU second
+    of the process (what the load of other jobs on a shared machine does not change)."""
     samples = sum(s["shaded_crossings"] for s in stats) * spc
     seconds = sum(s["seconds"] for s in stats)
     return {
         "samples": samples,
+        "crossings": sum(s["cell_crossings"] for s in stats),
         "seconds": seconds,
+        "cpu_s": cpu_s,
         "per_core": samples / (seconds * threads) if seconds > 0 else float("nan"),
+        "per_cpu_s": samples / cpu_s if cpu_s > 0 else float("nan"),
     }
+
+
+def cpu_timed(fn):
+    t = time.process_time()
+    out = fn()
+    return out, time.process_time() - t
 
 
 def measure(
@@ -281,7 +292,9 @@ def measure(
             "ours final pass": lambda th=th: amrstitch.render_image(mesh, cam, tf, threads=th),
             **{side: yv.render_raw for side, yv in yts.items()},
         }
-        warm = {k: fn() for k, fn in fns.items()}  # warm-up, and the images compared
+        warm, cpu = {}, {}
+        for k, fn in fns.items():  # warm-up, and the images compared
+            warm[k], cpu[k] = cpu_timed(fn)
         images = {
             "ours all passes": warm["ours all passes"][-1].image,
             "ours final pass": warm["ours final pass"].image,
@@ -300,8 +313,11 @@ def measure(
             median={k: statistics.median(v) for k, v in raw.items()},
             min={k: min(v) for k, v in raw.items()},
             pass_seconds=[p.stats["seconds"] for p in warm["ours all passes"]],
-            rate_final=pass_rate([warm["ours final pass"].stats], spc, th),
-            rate_all=pass_rate([p.stats for p in warm["ours all passes"]], spc, th),
+            rate_final=pass_rate([warm["ours final pass"].stats], spc, th, cpu["ours final pass"]),
+            rate_all=pass_rate(
+                [p.stats for p in warm["ours all passes"]], spc, th, cpu["ours all passes"]
+            ),
+            cpu_s=cpu,
             progressive_equals_final=bool(
                 np.array_equal(images["ours all passes"], images["ours final pass"])
             ),
@@ -345,7 +361,7 @@ def table(rows: list[dict], size: str, limits: dict) -> str:
     hdr = (
         "| case | cells (boxes per level) | threads | ours all passes | ours final | yt "
         "| yt ghost | yt / all passes | yt / final | yt ghost / all passes | "
-        "RMSE vs truth: ours / yt / yt ghost | samples/s/core (final, all) | "
+        "RMSE vs truth: ours / yt / yt ghost | final pass samples/s: per core, per CPU s | "
         "peak RSS MB: ours / yt / yt ghost | commit |"
     )
     out += [hdr, "|" + "---|" * (hdr.count("|") - 1)]
@@ -375,7 +391,8 @@ def table(rows: list[dict], size: str, limits: dict) -> str:
             f"| {r['case']} | {r['cells'] / 1e6:.2f}M ({'/'.join(map(str, r['boxes']))}) | "
             f"{r['threads']} | {a:.3f} | {f:.3f} | {fmt_s(yt)} | {fmt_s(ytg)} | "
             f"{ratio(yt, a)} | {ratio(yt, f)} | {ratio(ytg, a)} | {err} | "
-            f"{r['rate_final']['per_core']:.2e}, {r['rate_all']['per_core']:.2e} | {mem} | "
+            f"{r['rate_final']['per_core']:.2e}, {r['rate_final'].get('per_cpu_s', np.nan):.2e} "
+            f"| {mem} | "
             f"{r['commit']} |"
         )
     out.append("")
@@ -386,6 +403,13 @@ def table(rows: list[dict], size: str, limits: dict) -> str:
         for side, m in r["memory"].items():
             if "error" in m and side not in r["yt_skipped"]:
                 notes.append(f"{side} memory child failed: {m['error']}")
+        rf, ra = r["rate_final"], r["rate_all"]
+        notes.append(
+            f"final pass {rf['samples'] / r['spc']:.3g} shaded of "
+            f"{rf.get('crossings', np.nan):.3g} ray-cell crossings; all passes "
+            f"{ra['per_core']:.2e} samples/s per core, {ra.get('per_cpu_s', np.nan):.2e} "
+            "per CPU s"
+        )
         if not r["progressive_equals_final"]:
             notes.append("the last progressive pass differs from the final pass alone")
         notes.append(
