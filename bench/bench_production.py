@@ -524,7 +524,9 @@ def main() -> None:
         per_size: dict[str, list] = {s: [] for s in sizes}
         for name in cases:
             h, field, plotfile = load_case(name, tmp)
-            print(f"{name}: {h.num_cells} cells, boxes {[h.num_boxes(lv) for lv in range(3)]}")
+            print(
+                f"{name}: {h.num_cells} cells, boxes {[h.num_boxes(lv) for lv in range(h.num_levels)]}"
+            )
             for s in sizes:
                 rows = measure(
                     name, h, field, plotfile, parse_size(s), threads, runs, args.yt_ghost, args, tmp
