@@ -525,7 +525,8 @@ def main() -> None:
         for name in cases:
             h, field, plotfile = load_case(name, tmp)
             print(
-                f"{name}: {h.num_cells} cells, boxes {[h.num_boxes(lv) for lv in range(h.num_levels)]}"
+                f"{name}: {h.num_cells} cells, boxes "
+                f"{[h.num_boxes(lv) for lv in range(h.num_levels)]}"
             )
             for s in sizes:
                 rows = measure(
