@@ -143,10 +143,19 @@ def load_scene(path: Path) -> tuple[common.View, amrstitch.TransferFunction]:
 
 
 # ------------------------------------------------------------------ memory children
+def vm_kb(key: str) -> float:
+    """/proc/self/status's VmRSS or VmHWM (kB). Not getrusage's ru_maxrss: Linux carries
+    that over fork and exec, so a child would report at least its parent's size."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith(key + ":"):
+            return float(line.split()[1])
+    raise RuntimeError(f"{key} not in /proc/self/status")
+
+
 def memory_child(side: str, plotfile: str, field: str, scene: str, threads: int) -> None:
     """Runs in a child process: load, build, render once; prints one JSON line."""
     view, tf = load_scene(Path(scene))
-    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    base = vm_kb("VmRSS")
     t = time.perf_counter()
     if side == "ours":
         h = amrstitch.load(plotfile, field)
@@ -156,10 +165,15 @@ def memory_child(side: str, plotfile: str, field: str, scene: str, threads: int)
         yv = common.YtView(Path(plotfile), field, view, tf, side == "yt ghost", threads)
         yv.build()
         yv.render_raw()
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    peak = vm_kb("VmHWM")
     print(
         json.dumps(
-            {"peak_mb": peak / 1024, "import_mb": base / 1024, "seconds": time.perf_counter() - t}
+            {
+                "peak_mb": peak / 1024,
+                "import_mb": base / 1024,
+                "probe": "VmHWM",
+                "seconds": time.perf_counter() - t,
+            }
         )
     )
 
@@ -339,6 +353,14 @@ def measure(
 SIDES = ("ours all passes", "ours final pass", "yt", "yt ghost")
 
 
+def mem_mb(m: dict) -> str:
+    if "peak_mb" not in m:
+        return "-"
+    if m.get("probe") != "VmHWM" and m["peak_mb"] <= m["import_mb"] + 1:
+        return "n/a"  # an old ru_maxrss probe that only saw the parent's size
+    return f"{m['peak_mb']:.0f}"
+
+
 def fmt_s(v) -> str:
     return f"{v:.3f}" if v is not None else "-"
 
@@ -381,12 +403,7 @@ def table(rows: list[dict], size: str, limits: dict) -> str:
                 f"{tr[k][0]:.2e}" if k in tr else "-" for k in ("ours final pass", "yt", "yt ghost")
             )
         )
-        mem = " / ".join(
-            f"{r['memory'][k]['peak_mb']:.0f}"
-            if k in r["memory"] and "peak_mb" in r["memory"][k]
-            else "-"
-            for k in ("ours", "yt", "yt ghost")
-        )
+        mem = " / ".join(mem_mb(r["memory"].get(k, {})) for k in ("ours", "yt", "yt ghost"))
         out.append(
             f"| {r['case']} | {r['cells'] / 1e6:.2f}M ({'/'.join(map(str, r['boxes']))}) | "
             f"{r['threads']} | {a:.3f} | {f:.3f} | {fmt_s(yt)} | {fmt_s(ytg)} | "
