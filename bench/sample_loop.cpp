@@ -97,6 +97,19 @@ inline void origin(int px, int py, float o[3]) {
     o[2] = 0.5f;
 }
 
+// Origins of the 16 rays of the 4x4 pixel packet at (px, py), lane l at (l % 4, l / 4);
+// V is a float array or a vector-extension type (both index by lane).
+template <class V>
+inline void packet_origins(int px, int py, V& ox, V& oy, V& oz) {
+    for (int l = 0; l < kLanes; ++l) {
+        float o[3];
+        origin(px + l % 4, py + l / 4, o);
+        ox[l] = o[0];
+        oy[l] = o[1];
+        oz[l] = o[2];
+    }
+}
+
 int steps(const Scene& s) {  // samples per ray that stay inside the block
     return int((kN - 2.f) / (s.dir[2] * kDs)) - 2;
 }
@@ -133,12 +146,8 @@ double packet(const Scene& s, int side) {
         for (int px = 0; px < side; px += 4) {
             float ox[kLanes], oy[kLanes], oz[kLanes];
             float T[kLanes], cr[kLanes], cg[kLanes], cb[kLanes];
+            packet_origins(px, py, ox, oy, oz);
             for (int l = 0; l < kLanes; ++l) {
-                float o[3];
-                origin(px + l % 4, py + l / 4, o);
-                ox[l] = o[0];
-                oy[l] = o[1];
-                oz[l] = o[2];
                 T[l] = 1.f;
                 cr[l] = cg[l] = cb[l] = 0.f;
             }
@@ -193,15 +202,9 @@ double vector_ext(const Scene& s, int side) {
     double sum = 0;
     for (int py = 0; py < side; py += 4)
         for (int px = 0; px < side; px += 4) {
-            vf ox, oy, oz, T, cr = {}, cg = {}, cb = {};
-            for (int l = 0; l < kLanes; ++l) {
-                float o[3];
-                origin(px + l % 4, py + l / 4, o);
-                ox[l] = o[0];
-                oy[l] = o[1];
-                oz[l] = o[2];
-                T[l] = 1.f;
-            }
+            vf ox, oy, oz, T = {}, cr = {}, cg = {}, cb = {};
+            packet_origins(px, py, ox, oy, oz);
+            T += 1.f;
             for (int st = 0; st < n; ++st) {
                 const float t = (st + 0.5f) * kDs;
                 vf x = ox + t * s.dir[0], y = oy + t * s.dir[1], z = oz + t * s.dir[2];

@@ -245,6 +245,14 @@ void bilinear_face(const Sheared* v, const uint32_t* id, EdgeCache& edges,
             for (int k = 0; k < 3; ++k) h.s[k] += wt[i] * c[k];
         }
     };
+    // Two hits have opposite orientations; the clearer Jacobian decides which one faces
+    // the ray.
+    auto add_both = [&]() {
+        const int k = std::fabs(r[0].jac) >= std::fabs(r[1].jac) ? 0 : 1;
+        const double jac_out = q.reversed ? -r[k].jac : r[k].jac;
+        add(r[k], jac_out < 0);
+        add(r[1 - k], !(jac_out < 0));
+    };
     int side[2] = {0, 0};
     int count = 0;
     bool decided = nr > 0;
@@ -260,12 +268,7 @@ void bilinear_face(const Sheared* v, const uint32_t* id, EdgeCache& edges,
             add(side[0] > 0 ? r[0] : r[1], winding > 0);
             return;
         }
-        if (count == 0) return;
-        // Two: opposite orientations; the clearer Jacobian decides which faces the ray.
-        const int k = std::fabs(r[0].jac) >= std::fabs(r[1].jac) ? 0 : 1;
-        const double jac_out = q.reversed ? -r[k].jac : r[k].jac;
-        add(r[k], jac_out < 0);
-        add(r[1 - k], !(jac_out < 0));
+        if (count == 2) add_both();
         return;
     }
     if (winding != 0) {
@@ -304,12 +307,7 @@ void bilinear_face(const Sheared* v, const uint32_t* id, EdgeCache& edges,
             two = std::fabs(in0 ? r[0].margin : r[1].margin) >
                   std::fabs(in0 ? r[1].margin : r[0].margin);
     }
-    if (!two) return;
-    // Opposite orientations; the clearer Jacobian decides which one faces the ray.
-    const int k = std::fabs(r[0].jac) >= std::fabs(r[1].jac) ? 0 : 1;
-    const double jac_out = q.reversed ? -r[k].jac : r[k].jac;
-    add(r[k], jac_out < 0);
-    add(r[1 - k], !(jac_out < 0));
+    if (two) add_both();
 }
 
 }  // namespace
