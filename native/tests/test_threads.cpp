@@ -102,6 +102,30 @@ TEST(Threads, RenderWithFourThreadsEqualsOneThread) {
     }
 }
 
+// Passes built on the previous pass's segments (pass_reuse.h), on four threads, equal
+// the passes rendered from scratch, in both orders.
+TEST(Threads, ReusedPassesEqualPassesFromScratch) {
+    const auto h = two_levels();
+    const Mesh mesh(h, -1);
+    for (PassOrder order : {PassOrder::TopDown, PassOrder::BottomUp}) {
+        RenderSettings s = settings(4);
+        s.order = order;
+        const Renderer reusing(mesh, view(), ramp(), s);
+        s.reuse_bytes = 0;
+        const Renderer fresh(mesh, view(), ramp(), s);
+        for (int pass = 0; pass < reusing.num_passes(); ++pass) {
+            const PassResult a = reusing.render_pass(pass, nullptr);
+            const PassResult b = fresh.render_pass(pass, nullptr);
+            EXPECT_EQ(a.image, b.image) << "pass " << pass;
+            EXPECT_EQ(a.stats.segments, b.stats.segments);
+            if (pass > 0) {
+                EXPECT_GT(a.stats.reused_segments, 0u);
+            }
+            EXPECT_EQ(b.stats.reused_segments, 0u);
+        }
+    }
+}
+
 TEST(Threads, WatertightCheckWithFourThreads) {
     const auto h = two_levels();
     const Mesh mesh(h, -1);

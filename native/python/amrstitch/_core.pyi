@@ -155,6 +155,7 @@ class RenderSettings:
     background: Sequence[float]
     check_watertight: bool
     double_image: bool
+    reuse_bytes: int
     debug_pixel: tuple[int, int] | None
     clip_box: tuple[_Vec3, _Vec3] | None
     def __init__(self) -> None: ...

@@ -29,6 +29,7 @@ rendered without these arguments.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -142,6 +143,7 @@ def render_settings(
     depth: np.ndarray | None = None,
     clip: ClipBox | np.ndarray | None = None,
     image_dtype: Literal["float32", "float64"] = "float32",
+    reuse_memory_mb: float = 1024.0,
 ) -> RenderSettings:
     """The native RenderSettings for render()'s arguments (validated, enums resolved)."""
     if quality is not None:
@@ -165,6 +167,9 @@ def render_settings(
     s.background = bg
     s.check_watertight = bool(check_watertight)
     s.double_image = _choice({"float32": False, "float64": True}, image_dtype, "image_dtype")
+    if not math.isfinite(reuse_memory_mb) or reuse_memory_mb < 0:
+        raise ValueError("reuse_memory_mb must be finite and >= 0")
+    s.reuse_bytes = int(reuse_memory_mb * 2**20)
     _ray_range(camera, depth, clip, s)
     return s
 
@@ -189,6 +194,7 @@ def render(
     depth: np.ndarray | None = None,
     clip: ClipBox | np.ndarray | None = None,
     image_dtype: Literal["float32", "float64"] = "float32",
+    reuse_memory_mb: float = 1024.0,
 ) -> Iterator[RenderPass]:
     """Render the mesh level by level; returns an iterator of RenderPass.
 
@@ -219,6 +225,11 @@ def render(
     [t_near, t_far]; see the module docstring for how cut cells composite exactly.
     image_dtype="float64" keeps the images in double, for compositing several renders
     (bricks, depth layers) without float32 rounding in between.
+    reuse_memory_mb: memory each pass may use to keep its ray segments for the next, so
+    that pass k+1 computes only what level k+1 changes (the images are the same bit for
+    bit); tiles beyond it are rendered from scratch, and 0 renders every pass from
+    scratch. ``stats["reuse_bytes"]`` is what a pass kept, ``stats["reused_segments"]``
+    how many of its segments it took from the pass before.
     """
     settings = render_settings(
         camera,
@@ -236,6 +247,7 @@ def render(
         depth=depth,
         clip=clip,
         image_dtype=image_dtype,
+        reuse_memory_mb=reuse_memory_mb,
     )
     renderer = Renderer(mesh, camera, tf, settings)
     first = 0 if progressive else renderer.num_passes - 1

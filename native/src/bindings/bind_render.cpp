@@ -53,6 +53,9 @@ py::dict stats_dict(const PassStats& s) {
     d["culled_cells"] = s.culled_cells;
     d["peak_segment_bytes"] = s.peak_segment_bytes;
     d["bin_bytes"] = s.bin_bytes;
+    d["reused_segments"] = s.reused_segments;
+    d["reused_tiles"] = s.reused_tiles;
+    d["reuse_bytes"] = s.reuse_bytes;
     d["seconds"] = s.seconds;
     return d;
 }
@@ -105,6 +108,8 @@ void bind_render(py::module_& m) {
         .def_readwrite("check_watertight", &RenderSettings::check_watertight)
         .def_readwrite("double_image", &RenderSettings::double_image,
                        "Images in float64 instead of float32 (for compositing renders).")
+        .def_readwrite("reuse_bytes", &RenderSettings::reuse_bytes,
+                       "Memory for the segments a pass keeps for the next (0: no reuse).")
         .def_property(
             "debug_pixel",
             [](const RenderSettings& s) -> py::object {

@@ -1,6 +1,7 @@
 #include "core/pass_plan.h"
 
 #include <algorithm>
+#include <tuple>
 
 #include "core/region_march.h"
 #include "core/thread_pool.h"
@@ -37,13 +38,9 @@ std::vector<PassItem> select_items(const Mesh& mesh, const DualBlocks& blocks,
         it.skip_holes = r.level < pl.finest && !r.holes.empty();
         items.push_back(it);
     }
-    auto in_pass = [&](int level, int32_t removed_at) {
-        return pl.top_down ? (level <= pl.pass && pl.pass < removed_at)
-                           : (level >= pl.coarsest && removed_at > pl.mesh_finest);
-    };
     for (size_t i = 0; i < blocks.blocks.size(); ++i) {
         const DualBlock& b = blocks.blocks[i];
-        if (!in_pass(b.level, b.removed_at)) continue;
+        if (!cell_in_pass(pl, b.level, b.removed_at)) continue;
         PassItem it;
         it.index = static_cast<uint32_t>(i);
         it.kind = kBlock;
@@ -53,7 +50,7 @@ std::vector<PassItem> select_items(const Mesh& mesh, const DualBlocks& blocks,
     for (size_t i = 0; i < cells.size(); ++i) {
         const ExplicitCell& c = cells[i];
         if (blocks.block_of_cell[i] != DualBlocks::kNone) continue;  // marched in its block
-        if (!in_pass(c.level, c.removed_at)) continue;
+        if (!cell_in_pass(pl, c.level, c.removed_at)) continue;
         PassItem it;
         it.index = static_cast<uint32_t>(i);
         it.kind = kCell;
@@ -63,7 +60,46 @@ std::vector<PassItem> select_items(const Mesh& mesh, const DualBlocks& blocks,
     return items;
 }
 
+// select_items lists regions, then blocks, then explicit cells, each by index.
+std::tuple<int, uint32_t> order_key(const PassItem& it) {
+    const int rank = it.kind == kRegion ? 0 : (it.kind == kBlock ? 1 : 2);
+    return {rank, it.index};
+}
+
 }  // namespace
+
+std::vector<uint32_t> same_items(const std::vector<PassItem>& prev,
+                                 const std::vector<PassItem>& next) {
+    std::vector<uint32_t> out(next.size(), kNoItem);
+    size_t i = 0, j = 0;
+    while (i < prev.size() && j < next.size()) {
+        const auto a = order_key(prev[i]), b = order_key(next[j]);
+        if (a < b) {
+            ++i;
+        } else if (b < a) {
+            ++j;
+        } else {
+            out[j++] = static_cast<uint32_t>(i++);
+        }
+    }
+    return out;
+}
+
+bool cell_in_pass(const PassLevels& pl, int level, int32_t removed_at) {
+    return pl.top_down ? (level <= pl.pass && pl.pass < removed_at)
+                       : (level >= pl.coarsest && removed_at > pl.mesh_finest);
+}
+
+bool item_in_pass(const Mesh& mesh, const DualBlocks& blocks, const PassItem& it,
+                  const PassLevels& pl) {
+    if (it.kind == kRegion) return it.level >= pl.coarsest && it.level <= pl.finest;
+    if (it.kind == kBlock) {
+        const DualBlock& b = blocks.blocks[it.index];
+        return cell_in_pass(pl, b.level, b.removed_at);
+    }
+    const ExplicitCell& c = mesh.explicit_cells()[it.index];
+    return cell_in_pass(pl, c.level, c.removed_at);
+}
 
 PassLevels pass_levels_of(PassOrder order, int pass, int mesh_finest) {
     PassLevels pl;
@@ -77,9 +113,11 @@ PassLevels pass_levels_of(PassOrder order, int pass, int mesh_finest) {
 
 PassPlan plan_pass(const Mesh& mesh, const DualBlocks& blocks, const Camera& camera,
                    const TransferFunction& tf, const RenderSettings& settings,
-                   const PassLevels& levels) {
+                   const PassLevels& levels, PassPlan* earlier) {
     PassPlan plan;
     plan.items = select_items(mesh, blocks, levels);
+    const std::vector<uint32_t> same =
+        earlier ? same_items(earlier->items, plan.items) : std::vector<uint32_t>{};
     std::vector<PassItem>& items = plan.items;
     const Hierarchy& h = mesh.hierarchy();
     const auto& regions = mesh.regular_regions();
@@ -104,7 +142,18 @@ PassPlan plan_pass(const Mesh& mesh, const DualBlocks& blocks, const Camera& cam
         for (size_t k = ci * chunk; k < end; ++k) {
             PassItem& it = items[k];
             const Shading sh = shading_for(tf, settings, it.level);
-            if (it.kind == kCell) {
+            const uint32_t e = earlier ? same[k] : kNoItem;
+            if (e != kNoItem) {
+                // Same camera and transfer function: the same bounds and bits.
+                const PassItem& was = earlier->items[e];
+                it.x0 = was.x0;
+                it.y0 = was.y0;
+                it.x1 = was.x1;
+                it.y1 = was.y1;
+                it.culled = was.culled;
+                plan.clear[k] = std::move(earlier->clear[e]);
+                if (it.kind == kCell || it.culled || !it.on_screen()) continue;
+            } else if (it.kind == kCell) {
                 const CellCorners cc = mesh.corners(cells[it.index]);
                 if (!settings.check_watertight && sh.skip(cc.value.data())) {
                     it.culled = true;
@@ -118,19 +167,21 @@ PassPlan plan_pass(const Mesh& mesh, const DualBlocks& blocks, const Camera& cam
             const RegularRegion* r = region ? &regions[it.index] : nullptr;
             const DualBlock* blk = region ? nullptr : &blocks.blocks[it.index];
             const IndexBox& cubes = region ? r->cubes : blk->cubes;
-            box_corners(h.cell_centre(it.level, cubes.lo), h.cell_centre(it.level, plus1(cubes.hi)),
-                        pts);
-            if (!camera.pixel_bounds(pts, 8, it.x0, it.y0, it.x1, it.y1)) {
-                off_screen(it);
-                continue;
-            }
-            // Transparency only for what is on screen: the bits cost a pass over cubes.
-            transparent_cubes(region ? region_march(h, *r) : block_march(h, blocks, *blk), sh,
-                              plan.clear[k]);
-            if (!settings.check_watertight && all_set(plan.clear[k], cubes.num_cells())) {
-                it.culled = true;
-                off_screen(it);
-                continue;
+            if (e == kNoItem) {
+                box_corners(h.cell_centre(it.level, cubes.lo),
+                            h.cell_centre(it.level, plus1(cubes.hi)), pts);
+                if (!camera.pixel_bounds(pts, 8, it.x0, it.y0, it.x1, it.y1)) {
+                    off_screen(it);
+                    continue;
+                }
+                // Transparency only for what is on screen: the bits cost a pass over cubes.
+                transparent_cubes(region ? region_march(h, *r) : block_march(h, blocks, *blk), sh,
+                                  plan.clear[k]);
+                if (!settings.check_watertight && all_set(plan.clear[k], cubes.num_cells())) {
+                    it.culled = true;
+                    off_screen(it);
+                    continue;
+                }
             }
             for (uint32_t j = it.hole_begin; j < it.hole_end; ++j) {
                 const IndexBox& hb = r->holes[j - it.hole_begin];

@@ -21,6 +21,8 @@ enum ItemKind : uint8_t { kRegion = 0, kCell = 1, kBlock = 2 };
 struct HoleInfo {
     LatticeBox box;
     int x0, y0, x1, y1;
+    // Can pixel (x, y)'s ray meet the hole?
+    bool covers(int x, int y) const { return x >= x0 && x <= x1 && y >= y0 && y <= y1; }
 };
 
 // One thing a pass projects: a regular region, a dual block or an explicit cell.
@@ -43,6 +45,11 @@ struct PassLevels {
     int mesh_finest = 0;  // finest level of the mesh
 };
 PassLevels pass_levels_of(PassOrder order, int pass, int mesh_finest);
+// Is a cell (or block) of `level`, replaced from pass removed_at on, part of the pass?
+bool cell_in_pass(const PassLevels& pl, int level, int32_t removed_at);
+// Is the item (of any pass) part of the pass pl?
+bool item_in_pass(const Mesh& mesh, const DualBlocks& blocks, const PassItem& it,
+                  const PassLevels& pl);
 
 struct PassPlan {
     std::vector<PassItem> items;
@@ -51,9 +58,17 @@ struct PassPlan {
 };
 
 // Selects the pass's items, then (in parallel) their screen bounds and transparency.
+// `earlier` (optional) is the plan of another pass of the same render: the items the
+// two share take their bounds and transparency from it (its bits are moved out).
 PassPlan plan_pass(const Mesh& mesh, const DualBlocks& blocks, const Camera& camera,
                    const TransferFunction& tf, const RenderSettings& settings,
-                   const PassLevels& levels);
+                   const PassLevels& levels, PassPlan* earlier = nullptr);
+
+// For each item of `next`: the index of the same item (kind and index) in `prev`, or
+// kNoItem. Both lists in select_items' order.
+constexpr uint32_t kNoItem = 0xffffffffu;
+std::vector<uint32_t> same_items(const std::vector<PassItem>& prev,
+                                 const std::vector<PassItem>& next);
 
 // Cells an item stands for in this pass (a region's holes belong to finer cells).
 uint64_t item_cells(const Mesh& mesh, const DualBlocks& blocks, const PassItem& it);

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -54,6 +55,9 @@ struct RenderSettings {
     // Keep the image in double (PassResult::image64) instead of float: for compositing
     // several renders (bricks, depth layers) without float rounding in between.
     bool double_image = false;
+    // Progressive reuse (pass_reuse.h): memory the segments kept from one pass for the
+    // next may take; tiles beyond it are rendered from scratch. 0: every pass from scratch.
+    size_t reuse_bytes = size_t{1} << 30;
 };
 
 // The shading of one level's cells under these settings.

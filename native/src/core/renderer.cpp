@@ -133,6 +133,7 @@ void Renderer::tile_rays(size_t t, const TileGrid& grid, TileRays& out) const {
 }
 
 PassResult Renderer::render_pass(int pass, RenderControl* control) const {
+    std::lock_guard<std::mutex> lock(store_mutex_);
     const auto start = std::chrono::steady_clock::now();
     PassResult result;
     result.levels = pass_levels(pass);
@@ -148,8 +149,13 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
         pass_mesh = {partial.get(), 0};
     }
 
-    const PassPlan plan = plan_pass(mesh_, blocks_, camera_, tf_, settings_, pl);
     const TileGrid grid(camera_.width(), camera_.height(), settings_.tile_size);
+    const size_t ntiles = grid.count();
+    // Reuse of the previous pass's plan and segments (pass_reuse.h).
+    const bool reuse = settings_.reuse_bytes > 0 && pass > 0 && store_.pass == pass - 1 &&
+                       store_.tiles.size() == ntiles;
+    PassPlan plan =
+        plan_pass(mesh_, blocks_, camera_, tf_, settings_, pl, reuse ? &store_.plan : nullptr);
     const TileBins bins = bin_items(plan.items, grid);
     PassStats& st = result.stats;
     for (const PassItem& it : plan.items) {
@@ -169,6 +175,23 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     }
     st.bin_bytes = bins.bytes();
 
+    // What this pass takes from the previous one, and what it keeps for the next.
+    ReuseMap map;
+    if (reuse) map = match_items(store_.plan.items, plan.items);
+    const bool keep = settings_.reuse_bytes > 0 && pass < finest_;
+    std::vector<uint8_t> next_keeps;
+    if (keep) {
+        const PassLevels next = pass_levels_of(settings_.order, pass + 1, finest_);
+        next_keeps.resize(plan.items.size());
+        for (size_t k = 0; k < plan.items.size(); ++k) {
+            next_keeps[k] = item_in_pass(mesh_, blocks_, plan.items[k], next);
+        }
+    }
+    if (!reuse) store_.clear();
+    store_.pass = -1;  // valid again only once every tile is done
+    if (keep) store_.tiles.resize(ntiles);
+    std::atomic<size_t> kept_bytes{0};
+
     // Tiles in parallel.
     const size_t W = static_cast<size_t>(grid.width);
     const bool dbl = settings_.double_image;
@@ -182,7 +205,6 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     workers.reserve(static_cast<size_t>(nthreads));
     for (int w = 0; w < nthreads; ++w)
         workers.emplace_back(mesh_, blocks_, plan, check, settings_.faces == Faces::Exact);
-    const size_t ntiles = grid.count();
     std::atomic<size_t> done{0};
     if (control) control->progress = 0.0;
     auto stop = [control]() { return control && control->cancel.load(); };
@@ -193,13 +215,23 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
             TileRays& tile = wk.tile;
             tile_rays(t, grid, tile);
             wk.sink.clear();
-            wk.emitter.reset_crossings();
+            wk.emitter.reset();
+            StoredTile* stored = keep || reuse ? &store_.tiles[t] : nullptr;
+            const bool from_store = reuse && stored->valid;
             for (uint64_t b = bins.start[t]; b < bins.start[t + 1]; ++b) {
-                const PassItem& it = plan.items[bins.items[b]];
-                wk.emitter.emit(bins.items[b], shading_for(tf_, settings_, it.level), tile,
-                                wk.sink);
+                const uint32_t k = bins.items[b];
+                const ItemReuse how = from_store ? map.status[k] : ItemReuse::Fresh;
+                if (how == ItemReuse::Kept) continue;
+                wk.emitter.emit(k, shading_for(tf_, settings_, plan.items[k].level), tile, wk.sink,
+                                how == ItemReuse::Holed);
             }
             const size_t npix = tile.rays.size();
+            if (from_store) {
+                std::vector<uint64_t>& redone = wk.emitter.redone();
+                std::sort(redone.begin(), redone.end());
+                wk.stats.reused_segments += push_kept(*stored, map, redone, npix, wk.sink);
+                ++wk.stats.reused_tiles;
+            }
             wk.sink.sort_by_pixel(npix);
             wk.stats.segments += wk.sink.size();
             wk.stats.cell_crossings += wk.emitter.crossings().all;
@@ -227,13 +259,28 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
                     }
                 }
             }
+            if (keep) {
+                store_tile(wk.sink, npix, next_keeps, settings_.reuse_bytes, kept_bytes, *stored);
+            } else if (stored) {
+                stored->release();
+            }
             const size_t d = ++done;
             if (control) control->progress = static_cast<double>(d) / ntiles;
         },
         stop);
+    result.complete = done.load() == ntiles;
+    if (keep && result.complete) {
+        store_.pass = pass;
+        store_.plan = std::move(plan);
+    } else {
+        store_.clear();  // a cancelled pass leaves tiles of two passes: nothing to build on
+    }
+    st.reuse_bytes = keep && result.complete ? kept_bytes.load() : 0;
     for (const Worker& wk : workers) {
         st.unchained_pixels += wk.stats.unchained_pixels;
         st.segments += wk.stats.segments;
+        st.reused_segments += wk.stats.reused_segments;
+        st.reused_tiles += wk.stats.reused_tiles;
         st.cell_crossings += wk.stats.cell_crossings;
         st.shaded_crossings += wk.stats.shaded_crossings;
         // Two buffers per thread: the segments and their bucketed copy.
@@ -245,7 +292,6 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
         sg.t1 *= scale;
     }
     st.watertight_checked = check;
-    result.complete = done.load() == ntiles;
     st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
 }

@@ -10,16 +10,16 @@
 // transparent under the transfer function are culled unless the chain check asks for
 // every cell.
 //
-// Memory trade against the paper: the paper keeps every pixel's segment queue between
-// passes and erases the segments a finer level affects. We instead re-project the cells
-// each pass keeps, tile by tile, so segment storage is bounded by one tile per thread
-// (reported as peak_segment_bytes) at the price of projecting coarse cells again in
-// every pass.
+// Passes build on each other (pass_reuse.h): a pass keeps its tiles' sorted segments,
+// and the next pass emits only the items it changes, as the paper keeps each pixel's
+// segment queue. The kept segments are bounded by RenderSettings::reuse_bytes, and
+// segment storage while emitting by one tile per thread (peak_segment_bytes).
 #pragma once
 
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <mutex>
 #include <utility>
 #include <vector>
 
@@ -27,6 +27,7 @@
 #include "core/dual_blocks.h"
 #include "core/integrate.h"
 #include "core/mesh.h"
+#include "core/pass_reuse.h"
 #include "core/render_settings.h"
 #include "core/segment_emit.h"
 #include "core/tile_bins.h"
@@ -49,7 +50,8 @@ struct PassStats {
     // pass's coarsest level (the region its cells must tile).
     uint64_t unchained_pixels = 0;
     bool watertight_checked = false;  // unchained_pixels is only counted when checked
-    uint64_t segments = 0;            // segments created
+    uint64_t segments = 0;            // segments composited (kept ones included)
+    uint64_t reused_segments = 0;     // of those, kept from the previous pass
     uint64_t cell_crossings = 0;      // ray-cell crossings (transparent cells included)
     uint64_t shaded_crossings = 0;    // of those, the ones sampled (not transparent)
     uint64_t cells_projected = 0;     // cells (regular cubes + explicit cells) on screen
@@ -59,6 +61,8 @@ struct PassStats {
     uint64_t culled_cells = 0;        // transparent cells not projected (check off)
     uint64_t peak_segment_bytes = 0;  // segment buffers of all threads at their largest
     uint64_t bin_bytes = 0;           // tile bins
+    uint64_t reuse_bytes = 0;         // segments this pass keeps for the next
+    uint64_t reused_tiles = 0;        // tiles built on the previous pass's segments
     double seconds = 0.0;
 };
 
@@ -90,6 +94,9 @@ class Renderer {
 
     const Mesh& mesh_;
     const DualBlocks& blocks_;
+    // What the last pass kept for the next (pass_reuse.h); one pass at a time.
+    mutable std::mutex store_mutex_;
+    mutable PassStore store_;
     Camera camera_;
     TransferFunction tf_;
     RenderSettings settings_;

@@ -60,22 +60,24 @@ CellHit clip_to_camera(const Ray& ray, const CellHit& whole) {
 
 }  // namespace
 
-void SegmentEmitter::emit(size_t k, const Shading& sh, const TileRays& tile, SegmentSink& sink) {
+void SegmentEmitter::emit(size_t k, const Shading& sh, const TileRays& tile, SegmentSink& sink,
+                          bool only_hole_pixels) {
     const PassItem& it = plan_.items[k];
     const int x0 = std::max(it.x0, tile.x0), x1 = std::min(it.x1, tile.x1);
     const int y0 = std::max(it.y0, tile.y0), y1 = std::min(it.y1, tile.y1);
     if (x0 > x1 || y0 > y1) return;
     sink.set_source(static_cast<uint32_t>(k));
+    item_ = static_cast<uint32_t>(k);
     if (it.kind == kCell) {
         emit_cell(it, sh, tile, x0, y0, x1, y1, sink);
     } else {
-        emit_march(it, plan_.clear[k], sh, tile, x0, y0, x1, y1, sink);
+        emit_march(it, plan_.clear[k], sh, tile, x0, y0, x1, y1, only_hole_pixels, sink);
     }
 }
 
 void SegmentEmitter::emit_march(const PassItem& it, const std::vector<uint64_t>& clear,
                                 const Shading& sh, const TileRays& tile, int x0, int y0, int x1,
-                                int y1, SegmentSink& sink) {
+                                int y1, bool only_hole_pixels, SegmentSink& sink) {
     const Hierarchy& h = mesh_.hierarchy();
     LatticeBox rbox;
     RegionMarch rc;
@@ -101,18 +103,35 @@ void SegmentEmitter::emit_march(const PassItem& it, const std::vector<uint64_t>&
             const Ray& ray = tile.rays[pix];
             if (TileRays::empty(ray)) continue;
             double ta, tb;
-            if (!box_interval(pix, ray, rbox, sink, ta, tb)) continue;
+            if (only_hole_pixels) {
+                // The previous pass marched this run whole: it is kept (pass_reuse.h)
+                // unless a hole cuts it, and so is a grazing link.
+                if (std::none_of(holes_.begin(), holes_.end(),
+                                 [x, y](const HoleInfo* ho) { return ho->covers(x, y); })) {
+                    continue;
+                }
+                if (!lattice_box_interval(ray, rbox, ta, tb) || tb <= ta) continue;
+                ta = std::max(ta, ray.tmin);
+                tb = std::min(tb, ray.tmax);
+                if (!(ta < tb)) continue;
+            } else if (!box_interval(pix, ray, rbox, sink, ta, tb)) {
+                continue;
+            }
             // Subtract the holes' t-intervals (same lattice planes as the stitch cells
             // that fill them).
             cuts_.clear();
             for (const HoleInfo* ho : holes_) {
                 // The hole's screen bounds hold every ray that can meet it.
-                if (x < ho->x0 || x > ho->x1 || y < ho->y0 || y > ho->y1) continue;
+                if (!ho->covers(x, y)) continue;
                 double ha, hb;
                 if (!lattice_box_interval(ray, ho->box, ha, hb)) continue;
                 ha = std::max(ha, ta);
                 hb = std::min(hb, tb);
                 if (ha < hb) cuts_.emplace_back(ha, hb);
+            }
+            if (only_hole_pixels) {
+                if (cuts_.empty()) continue;
+                redone_.push_back(pixel_item(pix, item_));
             }
             std::sort(cuts_.begin(), cuts_.end());
             double cur = ta;

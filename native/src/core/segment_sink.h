@@ -23,6 +23,8 @@ class SegmentSink {
     // push() of a piece [t0, t1] of the ray, restricted to the ray's range
     // [cut0, cut1]; pieces outside it (and links outside it) are dropped.
     void push_in_range(uint32_t pixel, const Ray& ray, double t0, double t1, const Accum& acc);
+    // A segment as it is (kept from an earlier pass: already filtered and in range).
+    void push_segment(const Segment& s) { segs_.push_back(s); }
 
     // Buckets the segments by pixel (a counting sort: linear, unlike one big sort of
     // 64-byte records) and sorts each pixel's few segments along the ray. A degenerate
