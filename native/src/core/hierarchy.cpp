@@ -12,9 +12,13 @@ const double* Hierarchy::box_data(int l, int b) const {
     return values_.data() + level(l).offsets[static_cast<size_t>(b)];
 }
 
-CellRef Hierarchy::find(int l, const Index3& p) const {
+CellRef Hierarchy::find(int l, const Index3& p) const { return find(l, p, -1); }
+
+CellRef Hierarchy::find(int l, const Index3& p, int32_t hint) const {
     const Level& lev = level(l);
-    const int32_t b = lev.index.find(p);
+    // Boxes of a level are disjoint: a box that holds p is the box.
+    const int32_t b =
+        hint >= 0 && lev.boxes[static_cast<size_t>(hint)].contains(p) ? hint : lev.index.find(p);
     if (b < 0) return {};
     const size_t bi = static_cast<size_t>(b);
     return {b, lev.offsets[bi] + static_cast<size_t>(lev.boxes[bi].flat_offset(p))};

@@ -75,6 +75,8 @@ class Hierarchy {
     const double* box_data(int l, int b) const;
     // The cell (l, p) if some box of level l holds it.
     CellRef find(int l, const Index3& p) const;
+    // The same, trying box `hint` first (-1: none): neighbouring cells share boxes.
+    CellRef find(int l, const Index3& p, int32_t hint) const;
     // Centre of cell p of level l in the mesh frame (the one expression for lattice planes).
     Vec3 cell_centre(int l, const Index3& p) const {
         const Level& lev = level(l);

@@ -17,8 +17,12 @@ LevelIndex::LevelIndex(const std::vector<IndexBox>& boxes) : boxes_(boxes) {
         }
     }
     mean_extent /= 3.0 * static_cast<double>(boxes_.size());
-    // Bins about the size of a typical box, but never more than ~8 bins per box.
-    int64_t size = std::max<int64_t>(1, static_cast<int64_t>(mean_extent));
+    // Bins about the size of a typical box (a power of two), never more than ~8 per box.
+    int64_t size = 1;
+    while (size * 2 <= static_cast<int64_t>(mean_extent)) {
+        size *= 2;
+        ++bin_shift_;
+    }
     for (;;) {
         // In double: boxes far apart (extents up to 2^53) make the product overflow int64.
         double total = 1;
@@ -28,15 +32,15 @@ LevelIndex::LevelIndex(const std::vector<IndexBox>& boxes) : boxes_(boxes) {
         }
         if (total <= static_cast<double>(8 * boxes_.size() + 64)) break;
         size *= 2;
+        ++bin_shift_;
     }
-    bin_size_ = {size, size, size};
     const int64_t nbins = bins_[0] * bins_[1] * bins_[2];
     std::vector<uint32_t> counts(static_cast<size_t>(nbins) + 1, 0);
     auto for_bins = [&](const IndexBox& b, auto&& fn) {
         Index3 blo, bhi;
         for (int a = 0; a < 3; ++a) {
-            blo[a] = (b.lo[a] - bounds_.lo[a]) / bin_size_[a];
-            bhi[a] = (b.hi[a] - bounds_.lo[a]) / bin_size_[a];
+            blo[a] = (b.lo[a] - bounds_.lo[a]) >> bin_shift_;
+            bhi[a] = (b.hi[a] - bounds_.lo[a]) >> bin_shift_;
         }
         for (int64_t k = blo[2]; k <= bhi[2]; ++k)
             for (int64_t j = blo[1]; j <= bhi[1]; ++j)
@@ -56,7 +60,7 @@ LevelIndex::LevelIndex(const std::vector<IndexBox>& boxes) : boxes_(boxes) {
 int32_t LevelIndex::find(const Index3& p) const {
     if (boxes_.empty() || !bounds_.contains(p)) return -1;
     Index3 bin;
-    for (int a = 0; a < 3; ++a) bin[a] = (p[a] - bounds_.lo[a]) / bin_size_[a];
+    for (int a = 0; a < 3; ++a) bin[a] = (p[a] - bounds_.lo[a]) >> bin_shift_;
     const int64_t b = bin_of(bin);
     for (uint32_t n = bin_start_[b]; n < bin_start_[b + 1]; ++n) {
         if (boxes_[bin_boxes_[n]].contains(p)) return bin_boxes_[n];
@@ -70,8 +74,8 @@ void LevelIndex::query(const IndexBox& region, std::vector<int32_t>& out) const 
     if (r.empty()) return;
     Index3 blo, bhi;
     for (int a = 0; a < 3; ++a) {
-        blo[a] = (r.lo[a] - bounds_.lo[a]) / bin_size_[a];
-        bhi[a] = (r.hi[a] - bounds_.lo[a]) / bin_size_[a];
+        blo[a] = (r.lo[a] - bounds_.lo[a]) >> bin_shift_;
+        bhi[a] = (r.hi[a] - bounds_.lo[a]) >> bin_shift_;
     }
     const size_t first = out.size();
     for (int64_t k = blo[2]; k <= bhi[2]; ++k)

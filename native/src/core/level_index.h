@@ -25,7 +25,7 @@ class LevelIndex {
   private:
     std::vector<IndexBox> boxes_;
     IndexBox bounds_;
-    Index3 bin_size_{1, 1, 1};
+    int bin_shift_ = 0;  // bins are 2^bin_shift_ cells wide: a shift, not a division
     Index3 bins_{0, 0, 0};
     std::vector<uint32_t> bin_start_;  // CSR: bin -> range in bin_boxes_
     std::vector<int32_t> bin_boxes_;

@@ -135,17 +135,19 @@ bool Mesh::representative(int l, const Index3& p, int& rep_level, CellRef& ref,
     return false;
 }
 
-Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube) const {
+Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube, bool need_covered) const {
     CubeCorners out;
     const Level& lev = hierarchy_->level(l);
+    int32_t hint = -1;  // a cube's corners mostly lie in one box
     for (size_t c = 0; c < 8; ++c) {
         const Index3 p = add(cube, kCornerOffset[c]);
         if (!lev.domain.contains(p)) return out;
-        out.ref[c] = hierarchy_->find(l, p);
+        out.ref[c] = hierarchy_->find(l, p, hint);
         out.level[c] = l;
         out.index[c] = p;
         if (out.ref[c].valid()) {
-            out.any_covered = out.any_covered || covered(l, p);
+            hint = out.ref[c].box;
+            if (need_covered) out.any_covered = out.any_covered || covered(l, p);
         } else {
             out.all_real = false;
             if (!representative(l, p, out.level[c], out.ref[c], out.index[c])) return out;
@@ -156,7 +158,7 @@ Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube) const {
 }
 
 CellCorners Mesh::corners_of_cube(int l, const Index3& cube) const {
-    return corners_from(resolve(l, cube));
+    return corners_from(resolve(l, cube, false));
 }
 
 CellCorners Mesh::corners_from(const CubeCorners& r) const {
@@ -182,7 +184,7 @@ void Mesh::emit_shell_cube(int l, int b, const Index3& cube, ShellOut& out) cons
             break;
         }
     }
-    const CubeCorners r = resolve(l, cube);
+    const CubeCorners r = resolve(l, cube, true);
     if (!r.valid) return;
     ExplicitCell cell;
     relative_cube(l, cube, cell.cube);  // in range: the constructor checked the level's span

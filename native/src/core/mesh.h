@@ -174,7 +174,8 @@ class Mesh {
         std::exception_ptr error;
     };
 
-    CubeCorners resolve(int l, const Index3& cube) const;
+    // need_covered: also any_covered (the mesh build's removed_at; not for rendering).
+    CubeCorners resolve(int l, const Index3& cube, bool need_covered) const;
     CellCorners corners_of_cube(int l, const Index3& cube) const;
     CellCorners corners_from(const CubeCorners& resolved) const;
     void build_level(int l, int threads);
