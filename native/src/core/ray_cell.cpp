@@ -123,6 +123,24 @@ struct PatchRoot {
 
 // The patch point whose projection is the ray (the origin of the shear frame) on the
 // patch line at parameter u (from q0 q1 to q3 q2).
+// Does the ray (the origin of the sheared frame) pass outside the bounding box of the n
+// sheared points by more than kHullMargin of their extent `scale` (max |x|, |y|)? The
+// margin is 100x what the patches' tolerance (kNear in parameters, at most 8e-6 scale in
+// position) can reach, and the triangles' predicates are exact, so whatever this rejects
+// the full test would have rejected too: faces sharing an edge still decide alike.
+constexpr double kHullMargin = 1e-3;
+inline bool hull_misses(const Sheared* p, int n, double scale) {
+    double lox = p[0].x, hix = p[0].x, loy = p[0].y, hiy = p[0].y;
+    for (int i = 1; i < n; ++i) {
+        lox = std::min(lox, p[i].x);
+        hix = std::max(hix, p[i].x);
+        loy = std::min(loy, p[i].y);
+        hiy = std::max(hiy, p[i].y);
+    }
+    const double m = kHullMargin * scale;
+    return lox > m || hix < -m || loy > m || hiy < -m;
+}
+
 PatchRoot patch_point(const Sheared* p, double u, double scale) {
     PatchRoot r{u, 0, 0, -INFINITY, 0, false};
     if (!std::isfinite(u)) return r;
@@ -210,6 +228,9 @@ void bilinear_face(const Sheared* v, const uint32_t* id, EdgeCache& edges,
     const Sheared p[4] = {v[q.q[0]], v[q.q[1]], v[q.q[2]], v[q.q[3]]};
     double scale = 0;
     for (const Sheared& c : p) scale = std::max(scale, std::max(std::fabs(c.x), std::fabs(c.y)));
+    // The patch lies in its corners' convex hull; a ray clearly outside it (no triangle
+    // hit either) has no root that root_side could count (hull_misses).
+    if (tri_count == 0 && hull_misses(p, 4, scale)) return;
     // f(u) = cross(e0(u), e1(u) - e0(u)): its values at u = 0 and 1 are the edge
     // functions of the edges q0 q3 and q1 q2, so compute those directly.
     const double f0 = cross2(p[0], p[3]), f1 = cross2(p[1], p[2]);
@@ -359,7 +380,15 @@ CellTriangles triangulate_cell(const CellGeometry& cell, bool exact_faces) {
 int intersect_cell(const Ray& r, const CellGeometry& cell, const CellTriangles& tris,
                    CellHit* out) {
     Sheared v[8];
-    for (int i = 0; i < 8; ++i) v[i] = shear(r, cell.position[i]);
+    double scale = 0;
+    for (int i = 0; i < 8; ++i) {
+        v[i] = shear(r, cell.position[i]);
+        scale = std::max(scale, std::max(std::fabs(v[i].x), std::fabs(v[i].y)));
+    }
+    // The cell (trilinear, so a convex combination of its corners) lies in their convex
+    // hull: a ray clearly outside it meets no face and no triangle (most rays a cell's
+    // bounding box lets through).
+    if (hull_misses(v, 8, scale)) return 0;
     EdgeCache edges;
     edges.v = v;
     Hit hits[12];
