@@ -116,16 +116,15 @@ bool Mesh::covered(int l, const Index3& p) const {
     return hierarchy_->find(l + 1, {p[0] * r, p[1] * r, p[2] * r}).valid();
 }
 
-bool Mesh::representative(int l, const Index3& p, int& rep_level, CellRef& ref,
-                          Index3& rep_index) const {
+bool Mesh::representative(int l, const Index3& p, int& rep_level, CellRef& ref, Index3& rep_index,
+                          int32_t& hint) const {
     if (!hierarchy_->level(l).domain.contains(p)) return false;
     Index3 q = p;
-    for (int m = l; m >= 0; --m) {
-        if (m < l) {
-            const int64_t r = hierarchy_->level(m).ratio_to_finer;
-            for (int a = 0; a < 3; ++a) q[a] = floor_div(q[a], r);
-        }
-        ref = hierarchy_->find(m, q);
+    for (int m = l - 1; m >= 0; --m) {
+        const int64_t r = hierarchy_->level(m).ratio_to_finer;
+        for (int a = 0; a < 3; ++a) q[a] = floor_div(q[a], r);
+        ref = hierarchy_->find(m, q, m == l - 1 ? hint : -1);
+        if (m == l - 1 && ref.valid()) hint = ref.box;
         if (ref.valid()) {
             rep_level = m;
             rep_index = q;
@@ -138,7 +137,8 @@ bool Mesh::representative(int l, const Index3& p, int& rep_level, CellRef& ref,
 Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube, bool need_covered) const {
     CubeCorners out;
     const Level& lev = hierarchy_->level(l);
-    int32_t hint = -1;  // a cube's corners mostly lie in one box
+    // A cube's corners mostly lie in one box of level l, the others in one of l - 1.
+    int32_t hint = -1, hint_below = -1;
     for (size_t c = 0; c < 8; ++c) {
         const Index3 p = add(cube, kCornerOffset[c]);
         if (!lev.domain.contains(p)) return out;
@@ -150,7 +150,9 @@ Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube, bool need_covered) co
             if (need_covered) out.any_covered = out.any_covered || covered(l, p);
         } else {
             out.all_real = false;
-            if (!representative(l, p, out.level[c], out.ref[c], out.index[c])) return out;
+            if (!representative(l, p, out.level[c], out.ref[c], out.index[c], hint_below)) {
+                return out;
+            }
         }
     }
     out.valid = true;

@@ -188,9 +188,11 @@ class Mesh {
     bool folds(const CellCorners& cc, int level) const;
     void emit_split(const ExplicitCell& cell, const CellCorners& cc, ShellOut& out) const;
     bool covered(int l, const Index3& p) const;
-    // Finest cell at level <= l holding the centre of lattice point p of level l.
-    bool representative(int l, const Index3& p, int& rep_level, CellRef& ref,
-                        Index3& rep_index) const;
+    // Finest cell of a level below l holding the centre of lattice point p of level l
+    // (the caller found no cell of level l there).
+    // hint: a box of level l - 1 to try first, updated to the one found there.
+    bool representative(int l, const Index3& p, int& rep_level, CellRef& ref, Index3& rep_index,
+                        int32_t& hint) const;
     bool relative_cube(int l, const Index3& c, std::array<int32_t, 3>& out) const;
     const std::vector<CellKey>& lookup(int l) const;
     bool regular_cube(int l, const Index3& c, int& box) const;
