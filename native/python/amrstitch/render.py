@@ -143,7 +143,7 @@ def render_settings(
     depth: np.ndarray | None = None,
     clip: ClipBox | np.ndarray | None = None,
     image_dtype: Literal["float32", "float64"] = "float32",
-    reuse_memory_mb: float = 1024.0,
+    reuse_memory_mb: float = 512.0,
 ) -> RenderSettings:
     """The native RenderSettings for render()'s arguments (validated, enums resolved)."""
     if quality is not None:
@@ -194,7 +194,7 @@ def render(
     depth: np.ndarray | None = None,
     clip: ClipBox | np.ndarray | None = None,
     image_dtype: Literal["float32", "float64"] = "float32",
-    reuse_memory_mb: float = 1024.0,
+    reuse_memory_mb: float = 512.0,
 ) -> Iterator[RenderPass]:
     """Render the mesh level by level; returns an iterator of RenderPass.
 
@@ -229,7 +229,9 @@ def render(
     that pass k+1 computes only what level k+1 changes (the images are the same bit for
     bit); tiles beyond it are rendered from scratch, and 0 renders every pass from
     scratch. ``stats["reuse_bytes"]`` is what a pass kept, ``stats["reused_segments"]``
-    how many of its segments it took from the pass before.
+    how many of its segments it took from the pass before. What a pass keeps grows with
+    the pixels and the cells they see: 73 MB for a 3.7M-cell hierarchy at 512x512 and
+    329 MB at 1920x1080 (bench/PRODUCTION.md); progressive=False keeps nothing.
     """
     settings = render_settings(
         camera,

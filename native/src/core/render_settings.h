@@ -57,7 +57,7 @@ struct RenderSettings {
     bool double_image = false;
     // Progressive reuse (pass_reuse.h): memory the segments kept from one pass for the
     // next may take; tiles beyond it are rendered from scratch. 0: every pass from scratch.
-    size_t reuse_bytes = size_t{1} << 30;
+    size_t reuse_bytes = size_t{512} << 20;
 };
 
 // The shading of one level's cells under these settings.
