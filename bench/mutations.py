@@ -51,7 +51,10 @@ class Mutation:
 # i.e. in the slivers of today's triangle-split faces: an equivalent mutant once exact
 # faces land; it survived, max effect below the tests' resolution); keeping a cut
 # segment's far end (t1 past the depth limit: the image is the same, since its T and E
-# come from the cut Riemann slabs; it survived as the equivalent mutant it is).
+# come from the cut Riemann slabs; it survived as the equivalent mutant it is);
+# not cutting runs at the holes the next pass fills (PassItem::split_holes: the images
+# stay, pass k + 1 only marches the regions again; tests/test_render_reuse.py's work
+# test catches it).
 MUTATIONS = [
     # --- the three bugs of issue 11 ---
     Mutation(
@@ -130,9 +133,8 @@ MUTATIONS = [
     Mutation(
         "drop_run_after_hole",
         "segment_emit.cpp",
-        "if (cur < run_end && run_end > ray.cut0 && cur < ray.cut1) {",
-        "if (cur < run_end && run_end > ray.cut0 && cur < ray.cut1"
-        " && (ci == 0 || ci < cuts_.size())) {",
+        "march_piece(pix, ray, cur, run_end, rc, sh, 0, sink);",
+        "if (ci == 0 || ci < cuts_.size()) march_piece(pix, ray, cur, run_end, rc, sh, 0, sink);",
         "dropped segment: the run of a region after its last hole",
     ),
     Mutation(
@@ -272,18 +274,18 @@ MUTATIONS = [
     ),
     # --- progressive reuse (pass_reuse.h) ---
     Mutation(
-        "reuse_holed_as_kept",
+        "reuse_hole_pieces_stored",
         "pass_reuse.cpp",
-        "map.status[j] = ItemReuse::Holed;",
-        "map.status[j] = ItemReuse::Kept;",
-        "reuse: a region that gained holes keeps its uncut runs",
+        "if (next_keeps[s->source] && !(s->flags & Segment::kHolePiece)) {",
+        "if (next_keeps[s->source]) {",
+        "reuse: a region's pieces inside its holes kept beside the finer cells filling them",
     ),
     Mutation(
-        "reuse_redone_kept_too",
-        "pass_reuse.cpp",
-        "                continue;  // emitted again, cut by the holes",
-        "                ;  // emitted again, cut by the holes",
-        "reuse: a region's old run kept beside the runs emitted again",
+        "split_pieces_unmarked",
+        "segment_emit.cpp",
+        "Segment::kHolePiece, sink);",
+        "0, sink);",
+        "reuse: the pieces of a split run inside holes not marked, so kept in the next pass",
     ),
     Mutation(
         "background_unattenuated",

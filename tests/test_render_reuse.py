@@ -141,3 +141,20 @@ def test_reuse_memory_must_be_a_size():
     for bad in (-1.0, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="reuse_memory_mb"):
             render_settings(cam, reuse_memory_mb=bad)
+
+
+def test_top_down_pass_marches_only_what_the_new_level_changes():
+    """Level 0 of three_level is one region with holes: pass 0 cuts its runs at them, so
+    pass 1 keeps every piece outside the holes and marches only level 1's cells and the
+    stitch cells towards it."""
+    h = three_level()
+    mesh = amrstitch.Mesh(h)
+    cam = camera(h, 48)
+    tf = ramp_tf()
+    kept = passes(mesh, cam, tf)
+    fresh = passes(mesh, cam, tf, reuse_memory_mb=0)
+    assert_same_passes(kept, fresh)
+    level0 = fresh[0].stats["cell_crossings"]  # pass 0: the level-0 region alone
+    saved = fresh[1].stats["cell_crossings"] - kept[1].stats["cell_crossings"]
+    # The holes take a small part of level 0: most of its crossings are kept.
+    assert saved > 0.5 * level0, (saved, level0)

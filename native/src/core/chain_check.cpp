@@ -38,10 +38,10 @@ constexpr double kStep = 1e-6;
 bool ChainCheck::chained(const Segment* b, const Segment* e, const Ray& ray, const PassMesh& pass) {
     if (e == b) return true;
     // The common case: no links, and sorted segments meet end to start exactly.
-    bool links = b->flags != 0;
+    bool links = b->inverted();
     bool meet = true;
     for (const Segment* s = b + 1; s < e; ++s) {
-        links |= s->flags != 0;
+        links |= s->inverted();
         meet &= s[-1].t1 == s->t0;
     }
     if (meet && !links) {
@@ -75,7 +75,7 @@ bool ChainCheck::chained(const Segment* b, const Segment* e, const Ray& ray, con
         auto& real = real_;
         real.assign(ts.size(), 0);
         for (const Segment* s = b; s < e; ++s) {
-            if (s->flags == 0) real[find(id(s->t0))] = 1;
+            if (!s->inverted()) real[find(id(s->t0))] = 1;
         }
         for (const Segment* s = b; s < e; ++s) {
             if (!real[find(id(s->t0))]) continue;

@@ -36,6 +36,8 @@ std::vector<PassItem> select_items(const Mesh& mesh, const DualBlocks& blocks,
         it.kind = kRegion;
         it.level = static_cast<int16_t>(r.level);
         it.skip_holes = r.level < pl.finest && !r.holes.empty();
+        it.split_holes =
+            pl.top_down && r.level == pl.finest && pl.finest < pl.mesh_finest && !r.holes.empty();
         items.push_back(it);
     }
     for (size_t i = 0; i < blocks.blocks.size(); ++i) {
@@ -125,7 +127,7 @@ PassPlan plan_pass(const Mesh& mesh, const DualBlocks& blocks, const Camera& cam
     // Hole slots, so the parallel bounds step can write them in place.
     size_t nholes = 0;
     for (PassItem& it : items) {
-        if (it.kind != kRegion || !it.skip_holes) continue;
+        if (it.kind != kRegion || !(it.skip_holes || it.split_holes)) continue;
         it.hole_begin = static_cast<uint32_t>(nholes);
         nholes += regions[it.index].holes.size();
         it.hole_end = static_cast<uint32_t>(nholes);

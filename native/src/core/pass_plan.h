@@ -30,10 +30,14 @@ struct PassItem {
     uint32_t index = 0;  // into the mesh's regions, the blocks or the mesh's explicit cells
     uint8_t kind = kRegion;
     bool skip_holes = false;  // a region whose holes finer cells fill in this pass
-    bool culled = false;      // transparent, not projected (x1 < x0 too)
+    // A region drawn whole whose holes the next (top-down) pass fills: its runs are cut
+    // at the holes as there, the pieces inside them flagged Segment::kHolePiece, so that
+    // the next pass keeps the others (pass_reuse.h).
+    bool split_holes = false;
+    bool culled = false;  // transparent, not projected (x1 < x0 too)
     int16_t level = 0;
     int x0 = 0, y0 = 0, x1 = -1, y1 = -1;   // inclusive pixel bounds; x1 < x0: off screen
-    uint32_t hole_begin = 0, hole_end = 0;  // its holes in PassPlan::holes
+    uint32_t hole_begin = 0, hole_end = 0;  // its holes in PassPlan::holes (skip or split)
     bool on_screen() const { return x0 <= x1; }
 };
 

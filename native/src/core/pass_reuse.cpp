@@ -10,6 +10,20 @@ bool same_on_screen(const PassItem& a, const PassItem& b) {
            a.level == b.level;
 }
 
+// A region's runs: whole, or the pieces outside its holes, or (split) both the pieces
+// outside and inside them.
+enum class Runs : uint8_t { Whole, OutsideHoles, Split };
+
+Runs runs_needed(const PassItem& it) {
+    if (it.skip_holes) return Runs::OutsideHoles;
+    return it.split_holes ? Runs::Split : Runs::Whole;
+}
+
+// What store_tile keeps of them: never the pieces inside holes.
+Runs runs_stored(const PassItem& it) {
+    return it.skip_holes || it.split_holes ? Runs::OutsideHoles : Runs::Whole;
+}
+
 }  // namespace
 
 ReuseMap match_items(const std::vector<PassItem>& prev, const std::vector<PassItem>& next) {
@@ -21,32 +35,22 @@ ReuseMap match_items(const std::vector<PassItem>& prev, const std::vector<PassIt
         const uint32_t i = same[j];
         if (i == kNoItem) continue;
         const PassItem &p = prev[i], &n = next[j];
-        if (!same_on_screen(p, n)) continue;
-        if (p.skip_holes == n.skip_holes) {
-            map.status[j] = ItemReuse::Kept;
-            map.from_prev[i] = static_cast<uint32_t>(j);
-        } else if (n.skip_holes) {
-            map.status[j] = ItemReuse::Holed;
-            map.from_prev[i] = static_cast<uint32_t>(j);
-        }
-        // Holes lost (no pass order does this): Fresh, the old segments gone.
+        // Other bounds, or runs cut otherwise (a region that loses its holes, or that
+        // gains them unsplit): emitted afresh, the old segments gone.
+        if (!same_on_screen(p, n) || runs_stored(p) != runs_needed(n)) continue;
+        map.status[j] = ItemReuse::Kept;
+        map.from_prev[i] = static_cast<uint32_t>(j);
     }
     return map;
 }
 
-uint64_t push_kept(const StoredTile& stored, const ReuseMap& map,
-                   const std::vector<uint64_t>& redone, size_t npix, SegmentSink& sink) {
+uint64_t push_kept(const StoredTile& stored, const ReuseMap& map, size_t npix, SegmentSink& sink) {
     uint64_t kept = 0;
     for (size_t p = 0; p < npix; ++p) {
         for (uint32_t s = stored.first[p]; s < stored.first[p + 1]; ++s) {
             Segment sg = stored.segs[s];
             const uint32_t k = map.from_prev[sg.source];
             if (k == ReuseMap::kGone) continue;
-            if (map.status[k] == ItemReuse::Holed &&
-                std::binary_search(redone.begin(), redone.end(),
-                                   pixel_item(static_cast<uint32_t>(p), k))) {
-                continue;  // emitted again, cut by the holes
-            }
             sg.source = k;
             sink.push_segment(sg);
             ++kept;
@@ -63,7 +67,10 @@ void store_tile(SegmentSink& sink, size_t npix, const std::vector<uint8_t>& next
     stored.first.assign(npix + 1, 0);
     for (size_t p = 0; p < npix; ++p) {
         for (const Segment* s = sink.begin(p); s < sink.end(p); ++s) {
-            if (next_keeps[s->source]) stored.segs.push_back(*s);
+            // Hole pieces: the next pass fills the holes with finer cells.
+            if (next_keeps[s->source] && !(s->flags & Segment::kHolePiece)) {
+                stored.segs.push_back(*s);
+            }
         }
         stored.first[p + 1] = static_cast<uint32_t>(stored.segs.size());
     }

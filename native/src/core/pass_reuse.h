@@ -9,10 +9,13 @@
 //   - items of the old pass that the new one lacks (cells the new level replaces):
 //     their kept segments are dropped;
 //   - regions that gain holes (top-down: level k's regions once level k + 1 fills part
-//     of them): emitted again in the pixels where a hole cuts their run; elsewhere the
-//     run is the same and is kept.
+//     of them). Pass k already cuts their runs at the holes (PassItem::split_holes) and
+//     marks the pieces inside them; the pieces outside are what pass k + 1 marches, so
+//     they are kept and the marked ones are not stored.
 // A pixel's kept and new segments are then sorted and composited as in a pass from
-// scratch; the segment set is the same, so the image is the same bit for bit.
+// scratch; the segment set is the same, so the image is the same bit for bit. (Cutting
+// a run at the holes changes pass k's own image only by the rounding of compositing
+// the pieces: the samples are the same, the holes' faces being cube faces.)
 #pragma once
 
 #include <atomic>
@@ -29,7 +32,6 @@ namespace amrstitch {
 enum class ItemReuse : uint8_t {
     Kept = 0,   // segments come from the previous pass
     Fresh = 1,  // emitted in every pixel
-    Holed = 2,  // a region that gained holes: emitted again where a hole cuts its run
 };
 
 // How this pass's items relate to the previous pass's (both in select_items' order).
@@ -68,14 +70,13 @@ struct PassStore {
 };
 
 // Pushes the stored segments of a tile of npix pixels that this pass keeps into sink
-// (their source remapped to this pass's items); `redone` (sorted pixel_item pairs) are
-// the Holed regions' runs emitted again. Returns how many.
-uint64_t push_kept(const StoredTile& stored, const ReuseMap& map,
-                   const std::vector<uint64_t>& redone, size_t npix, SegmentSink& sink);
+// (their source remapped to this pass's items). Returns how many.
+uint64_t push_kept(const StoredTile& stored, const ReuseMap& map, size_t npix, SegmentSink& sink);
 
 // Moves the sink's sorted segments into `stored`, keeping only those whose item is
-// `next_keeps` (the next pass has it), while `used` (bytes of all tiles) stays within
-// `budget`; otherwise the tile is released and the next pass emits it from scratch.
+// `next_keeps` (the next pass has it) and that are not hole pieces, while `used` (bytes
+// of all tiles) stays within `budget`; otherwise the tile is released and the next pass
+// emits it from scratch.
 void store_tile(SegmentSink& sink, size_t npix, const std::vector<uint8_t>& next_keeps,
                 size_t budget, std::atomic<size_t>& used, StoredTile& stored);
 

@@ -222,14 +222,11 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
                 const uint32_t k = bins.items[b];
                 const ItemReuse how = from_store ? map.status[k] : ItemReuse::Fresh;
                 if (how == ItemReuse::Kept) continue;
-                wk.emitter.emit(k, shading_for(tf_, settings_, plan.items[k].level), tile, wk.sink,
-                                how == ItemReuse::Holed);
+                wk.emitter.emit(k, shading_for(tf_, settings_, plan.items[k].level), tile, wk.sink);
             }
             const size_t npix = tile.rays.size();
             if (from_store) {
-                std::vector<uint64_t>& redone = wk.emitter.redone();
-                std::sort(redone.begin(), redone.end());
-                wk.stats.reused_segments += push_kept(*stored, map, redone, npix, wk.sink);
+                wk.stats.reused_segments += push_kept(*stored, map, npix, wk.sink);
                 ++wk.stats.reused_tiles;
             }
             wk.sink.sort_by_pixel(npix);

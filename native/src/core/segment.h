@@ -15,9 +15,14 @@ struct Segment {
     double T;
     double E[3];
     uint32_t pixel;   // index inside the tile
-    uint32_t flags;   // kInverted: t1 < t0 from rounding at a grazed edge (kept for chaining)
-    uint32_t source;  // index of the pass item that made it (diagnostics)
+    uint32_t flags;   // kInverted | kHolePiece
+    uint32_t source;  // index of the pass item that made it (diagnostics, reuse)
+    // t1 <= t0 from rounding at a grazed edge (kept for chaining).
     static constexpr uint32_t kInverted = 1;
+    // The piece of a region's run inside one of its holes, which the next pass's finer
+    // cells replace (pass_reuse.h); it composites like any other segment.
+    static constexpr uint32_t kHolePiece = 2;
+    bool inverted() const { return (flags & kInverted) != 0; }
     double key() const { return t0 < t1 ? t0 : t1; }
 };
 

@@ -60,24 +60,22 @@ CellHit clip_to_camera(const Ray& ray, const CellHit& whole) {
 
 }  // namespace
 
-void SegmentEmitter::emit(size_t k, const Shading& sh, const TileRays& tile, SegmentSink& sink,
-                          bool only_hole_pixels) {
+void SegmentEmitter::emit(size_t k, const Shading& sh, const TileRays& tile, SegmentSink& sink) {
     const PassItem& it = plan_.items[k];
     const int x0 = std::max(it.x0, tile.x0), x1 = std::min(it.x1, tile.x1);
     const int y0 = std::max(it.y0, tile.y0), y1 = std::min(it.y1, tile.y1);
     if (x0 > x1 || y0 > y1) return;
     sink.set_source(static_cast<uint32_t>(k));
-    item_ = static_cast<uint32_t>(k);
     if (it.kind == kCell) {
         emit_cell(it, sh, tile, x0, y0, x1, y1, sink);
     } else {
-        emit_march(it, plan_.clear[k], sh, tile, x0, y0, x1, y1, only_hole_pixels, sink);
+        emit_march(it, plan_.clear[k], sh, tile, x0, y0, x1, y1, sink);
     }
 }
 
 void SegmentEmitter::emit_march(const PassItem& it, const std::vector<uint64_t>& clear,
                                 const Shading& sh, const TileRays& tile, int x0, int y0, int x1,
-                                int y1, bool only_hole_pixels, SegmentSink& sink) {
+                                int y1, SegmentSink& sink) {
     const Hierarchy& h = mesh_.hierarchy();
     LatticeBox rbox;
     RegionMarch rc;
@@ -103,22 +101,9 @@ void SegmentEmitter::emit_march(const PassItem& it, const std::vector<uint64_t>&
             const Ray& ray = tile.rays[pix];
             if (TileRays::empty(ray)) continue;
             double ta, tb;
-            if (only_hole_pixels) {
-                // The previous pass marched this run whole: it is kept (pass_reuse.h)
-                // unless a hole cuts it, and so is a grazing link.
-                if (std::none_of(holes_.begin(), holes_.end(),
-                                 [x, y](const HoleInfo* ho) { return ho->covers(x, y); })) {
-                    continue;
-                }
-                if (!lattice_box_interval(ray, rbox, ta, tb) || tb <= ta) continue;
-                ta = std::max(ta, ray.tmin);
-                tb = std::min(tb, ray.tmax);
-                if (!(ta < tb)) continue;
-            } else if (!box_interval(pix, ray, rbox, sink, ta, tb)) {
-                continue;
-            }
-            // Subtract the holes' t-intervals (same lattice planes as the stitch cells
-            // that fill them).
+            if (!box_interval(pix, ray, rbox, sink, ta, tb)) continue;
+            // The holes' t-intervals (same lattice planes as the stitch cells that fill
+            // them): skipped, or (split) marched as pieces of their own.
             cuts_.clear();
             for (const HoleInfo* ho : holes_) {
                 // The hole's screen bounds hold every ray that can meet it.
@@ -129,26 +114,31 @@ void SegmentEmitter::emit_march(const PassItem& it, const std::vector<uint64_t>&
                 hb = std::min(hb, tb);
                 if (ha < hb) cuts_.emplace_back(ha, hb);
             }
-            if (only_hole_pixels) {
-                if (cuts_.empty()) continue;
-                redone_.push_back(pixel_item(pix, item_));
-            }
             std::sort(cuts_.begin(), cuts_.end());
             double cur = ta;
             size_t ci = 0;
             for (;;) {
                 const double run_end = ci < cuts_.size() ? cuts_[ci].first : tb;
-                if (cur < run_end && run_end > ray.cut0 && cur < ray.cut1) {
-                    Accum acc;
-                    march_region(ray, cur, run_end, rc, sh, acc, crossings_);
-                    sink.push_in_range(pix, ray, cur, run_end, acc);
-                }
+                march_piece(pix, ray, cur, run_end, rc, sh, 0, sink);
                 if (ci >= cuts_.size()) break;
+                if (it.split_holes) {
+                    march_piece(pix, ray, std::max(cur, cuts_[ci].first), cuts_[ci].second, rc, sh,
+                                Segment::kHolePiece, sink);
+                }
                 cur = std::max(cur, cuts_[ci].second);
                 ++ci;
             }
         }
     }
+}
+
+void SegmentEmitter::march_piece(uint32_t pix, const Ray& ray, double a, double b,
+                                 const RegionMarch& rc, const Shading& sh, uint32_t flags,
+                                 SegmentSink& sink) {
+    if (!(a < b && b > ray.cut0 && a < ray.cut1)) return;
+    Accum acc;
+    march_region(ray, a, b, rc, sh, acc, crossings_);
+    sink.push_in_range(pix, ray, a, b, acc, flags);
 }
 
 void SegmentEmitter::emit_cell(const PassItem& it, const Shading& sh, const TileRays& tile, int x0,

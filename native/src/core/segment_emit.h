@@ -25,32 +25,24 @@ struct TileRays {
     static bool empty(const Ray& r) { return !(r.cut0 < r.cut1); }
 };
 
-inline uint64_t pixel_item(uint32_t pixel, uint32_t item) { return uint64_t{pixel} << 32 | item; }
-
 class SegmentEmitter {
   public:
     SegmentEmitter(const Mesh& mesh, const DualBlocks& blocks, const PassPlan& plan,
                    bool exact_faces)
         : mesh_(mesh), blocks_(blocks), plan_(plan), exact_faces_(exact_faces) {}
 
-    // Emits item k of the plan over the pixels of `tile` inside the item's bounds; with
-    // only_hole_pixels (a region) only over those its holes' screen bounds cover.
-    void emit(size_t k, const Shading& sh, const TileRays& tile, SegmentSink& sink,
-              bool only_hole_pixels = false);
+    // Emits item k of the plan over the pixels of `tile` inside the item's bounds.
+    void emit(size_t k, const Shading& sh, const TileRays& tile, SegmentSink& sink);
     const Crossings& crossings() const { return crossings_; }
-    // The (pixel, item) pairs (pixel_item) of the regions that emit() with
-    // only_hole_pixels marched again, because a hole cuts their run there; sorted.
-    std::vector<uint64_t>& redone() { return redone_; }
     // Ready for the next tile.
-    void reset() {
-        crossings_ = Crossings{};
-        redone_.clear();
-    }
+    void reset() { crossings_ = Crossings{}; }
 
   private:
     void emit_march(const PassItem& it, const std::vector<uint64_t>& clear, const Shading& sh,
-                    const TileRays& tile, int x0, int y0, int x1, int y1, bool only_hole_pixels,
-                    SegmentSink& sink);
+                    const TileRays& tile, int x0, int y0, int x1, int y1, SegmentSink& sink);
+    // Marches [a, b] of the ray (where it is inside the ray's range) as one segment.
+    void march_piece(uint32_t pix, const Ray& ray, double a, double b, const RegionMarch& rc,
+                     const Shading& sh, uint32_t flags, SegmentSink& sink);
     void emit_cell(const PassItem& it, const Shading& sh, const TileRays& tile, int x0, int y0,
                    int x1, int y1, SegmentSink& sink);
 
@@ -59,8 +51,6 @@ class SegmentEmitter {
     const PassPlan& plan_;
     bool exact_faces_;
     Crossings crossings_;
-    uint32_t item_ = 0;  // the item emit() is emitting
-    std::vector<uint64_t> redone_;
     std::vector<std::pair<double, double>> cuts_;
     std::vector<const HoleInfo*> holes_;
 };

@@ -5,7 +5,7 @@
 
 namespace amrstitch {
 
-void SegmentSink::push(uint32_t pixel, double t0, double t1, const Accum& acc) {
+void SegmentSink::push(uint32_t pixel, double t0, double t1, const Accum& acc, uint32_t flags) {
     if (!keep_empty_ && acc.T == 1.0 && acc.E[0] == 0.0 && acc.E[1] == 0.0 && acc.E[2] == 0.0) {
         return;
     }
@@ -17,13 +17,13 @@ void SegmentSink::push(uint32_t pixel, double t0, double t1, const Accum& acc) {
     s.E[1] = acc.E[1];
     s.E[2] = acc.E[2];
     s.pixel = pixel;
-    s.flags = t1 <= t0 ? Segment::kInverted : 0;
+    s.flags = flags | (t1 <= t0 ? Segment::kInverted : 0);
     s.source = source_;
     segs_.push_back(s);
 }
 
 void SegmentSink::push_in_range(uint32_t pixel, const Ray& ray, double t0, double t1,
-                                const Accum& acc) {
+                                const Accum& acc, uint32_t flags) {
     if (t0 < ray.cut0 || t1 > ray.cut1) {
         if (t1 <= t0) {
             if (t1 < ray.cut0 || t0 > ray.cut1) return;  // a link outside the range
@@ -33,7 +33,7 @@ void SegmentSink::push_in_range(uint32_t pixel, const Ray& ray, double t0, doubl
             if (!(t0 < t1)) return;
         }
     }
-    push(pixel, t0, t1, acc);
+    push(pixel, t0, t1, acc, flags);
 }
 
 void SegmentSink::sort_by_pixel(size_t npix) {
@@ -50,7 +50,7 @@ void SegmentSink::sort_by_pixel(size_t npix) {
                   [](const Segment& a, const Segment& b) {
                       const double ka = a.key(), kb = b.key();
                       if (ka != kb) return ka < kb;
-                      if (a.flags != b.flags) return a.flags > b.flags;
+                      if (a.inverted() != b.inverted()) return a.inverted();
                       return a.t0 < b.t0;
                   });
     }

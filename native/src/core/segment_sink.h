@@ -19,10 +19,12 @@ class SegmentSink {
 
     void clear() { segs_.clear(); }
     void set_source(uint32_t item) { source_ = item; }
-    void push(uint32_t pixel, double t0, double t1, const Accum& acc);
+    // `flags`: extra Segment flags (kHolePiece); kInverted is set from t0 and t1.
+    void push(uint32_t pixel, double t0, double t1, const Accum& acc, uint32_t flags = 0);
     // push() of a piece [t0, t1] of the ray, restricted to the ray's range
     // [cut0, cut1]; pieces outside it (and links outside it) are dropped.
-    void push_in_range(uint32_t pixel, const Ray& ray, double t0, double t1, const Accum& acc);
+    void push_in_range(uint32_t pixel, const Ray& ray, double t0, double t1, const Accum& acc,
+                       uint32_t flags = 0);
     // A segment as it is (kept from an earlier pass: already filtered and in range).
     void push_segment(const Segment& s) { segs_.push_back(s); }
 
