@@ -230,8 +230,8 @@ def render(
     bit); tiles beyond it are rendered from scratch, and 0 renders every pass from
     scratch. ``stats["reuse_bytes"]`` is what a pass kept, ``stats["reused_segments"]``
     how many of its segments it took from the pass before. What a pass keeps grows with
-    the pixels and the cells they see: 73 MB for a 3.7M-cell hierarchy at 512x512 and
-    329 MB at 1920x1080 (bench/PRODUCTION.md); progressive=False keeps nothing.
+    the pixels and the cells they see: 74 MB for a 3.7M-cell hierarchy at 512x512 and
+    345 MB at 1920x1080 (bench/bench_reuse_memory.py); progressive=False keeps nothing.
     """
     settings = render_settings(
         camera,
