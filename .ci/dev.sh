@@ -50,6 +50,8 @@ setup() {
     venv .venv 3.13 "${BUILD_TOOLS[@]}" "${WHEEL_TOOLS[@]}" "bpy==5.2.*" "openimageio>=3" ruff \
         "clang-format==19.*" matplotlib "yt==4.4.*" atheris "distributed>=2024.1"  # distributed: amrstitch[dask] tests
     venv .venv311 3.11 "${BUILD_TOOLS[@]}" "bpy==4.5.*" "openimageio>=3"
+    # The manifest's minimum, Blender 4.2 LTS: the add-on tests that it supports run there too.
+    venv .venv42 3.11 numpy "bpy==4.2.*" "openimageio>=3"
 }
 
 build_wheels() {  # build_wheels [TARGETS]: linux-x64 (default), a comma list, or all

@@ -5,11 +5,12 @@ import bpy
 
 
 def _supported() -> set[str]:
-    try:
-        bpy.props.StringProperty(options={"PATH_SUPPORTS_BLEND_RELATIVE"})
-    except TypeError:
-        return set()
-    return {"PATH_SUPPORTS_BLEND_RELATIVE"}
+    # A property's options are checked only when its class registers (Blender 4.2 then
+    # rejects the unknown flag and the whole class fails), so ask RNA whether properties
+    # carry the flag at all.
+    if "is_path_supports_blend_relative" in bpy.types.Property.bl_rna.properties:
+        return {"PATH_SUPPORTS_BLEND_RELATIVE"}
+    return set()
 
 
 BLEND_RELATIVE = _supported()

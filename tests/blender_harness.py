@@ -1,8 +1,9 @@
 """Run a script inside a bare headless Blender with the built extension zip installed.
 
 The parent side (`run_in_blender`) starts a fresh Python subprocess of a venv that has
-the `bpy` module (.venv: bpy 5.2 / Python 3.13, .venv311: bpy 4.5 / Python 3.11), with
-its own temporary user folders and without the developer's PYTHONPATH. The child side
+the `bpy` module (.venv: bpy 5.2 / Python 3.13; .venv311: bpy 4.5 and .venv42: bpy 4.2,
+both Python 3.11), with its own temporary user folders and without the developer's
+PYTHONPATH. The child side
 (this file run as a script) imports bpy, installs dist/amr_stitch-*.zip into the
 `user_default` repository, enables it, runs the given script and writes a JSON result.
 
@@ -25,7 +26,11 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-VENVS = {"5.2": ROOT / ".venv" / "bin" / "python", "4.5": ROOT / ".venv311" / "bin" / "python"}
+VENVS = {
+    "5.2": ROOT / ".venv" / "bin" / "python",
+    "4.5": ROOT / ".venv311" / "bin" / "python",
+    "4.2": ROOT / ".venv42" / "bin" / "python",
+}
 USER_DIRS = ("CONFIG", "SCRIPTS", "EXTENSIONS", "RESOURCES", "DATAFILES")
 REPO = "user_default"
 ADDON_ID = "amr_stitch"

@@ -339,6 +339,8 @@ def read(path: Path, kind: str = "float") -> np.ndarray:
     return pixels
 
 
+# Not 4.2: bpy 4.2.23 segfaults in this script's series animation render, after the
+# first frame is saved, inside Blender (no add-on frame on the stack); README, Platforms.
 @pytest.mark.parametrize("blender", ["5.2", "4.5"])
 def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender):
     project = tmp_path / "project"

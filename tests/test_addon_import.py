@@ -61,7 +61,7 @@ RESULT["out"] = out
 """
 
 
-@pytest.mark.parametrize("blender", ["5.2", "4.5"])
+@pytest.mark.parametrize("blender", ["5.2", "4.5", "4.2"])
 def test_import_shared_datasets(blender):
     files = sorted(p for p in DATA.rglob("*") if p.is_file())
     before = {p: hashlib.sha1(p.read_bytes()).hexdigest() for p in files}

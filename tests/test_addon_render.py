@@ -189,7 +189,7 @@ RESULT["cancelled"] = control.cancelled
 )
 
 
-@pytest.mark.parametrize("blender", ["5.2", "4.5"])
+@pytest.mark.parametrize("blender", ["5.2", "4.5", "4.2"])
 def test_background_render_writes_every_pass_and_cancel_leaves_no_partial(tmp_path, blender):
     r = run_in_blender(FILES, blender=blender, args={"tmp": str(tmp_path), "path": str(FRAME0)})
     assert r["status"] == ["FINISHED"]

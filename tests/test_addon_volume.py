@@ -57,6 +57,7 @@ RESULT["root"] = s.root.name if s.root else None
 )
 
 
+# Not 4.2: the pip bpy 4.2 wheel has no OpenVDB module (the test below).
 @pytest.mark.parametrize("blender", ["5.2", "4.5"])
 def test_exported_grid_holds_the_interpolant(tmp_path, blender):
     r = run_in_blender(VALUES, blender=blender, args={"tmp": str(tmp_path), "voxel": 0.0})
@@ -70,6 +71,31 @@ def test_exported_grid_holds_the_interpolant(tmp_path, blender):
     # Everything left out is below the transfer function's visible range (0.2), up to
     # the one-voxel margin kept around visible voxels.
     assert r["inactive_max_value"] < 0.2
+
+
+NO_VDB = (
+    SETUP
+    + """
+import os
+try:
+    status = bpy.ops.amr.to_volume(folder=ARGS["tmp"] + "/vdb/")
+except RuntimeError as exc:  # an operator's error report raises in a script
+    status, RESULT["error"] = {"ERROR"}, str(exc)
+RESULT["status"] = sorted(status)
+RESULT["files"] = sorted(os.listdir(ARGS["tmp"]))
+RESULT["volumes"] = [o.name for o in bpy.data.objects if o.type == "VOLUME"]
+"""
+)
+
+
+def test_send_to_volume_without_an_openvdb_module_says_so(tmp_path):
+    """The pip bpy 4.2 wheel ships no OpenVDB Python module (Blender 4.2's own download
+    does, as pyopenvdb): the operator names what is missing, writes nothing, adds no
+    object and Blender keeps running."""
+    r = run_in_blender(NO_VDB, blender="4.2", args={"tmp": str(tmp_path)})
+    assert r["status"] == ["ERROR"]
+    assert "no OpenVDB Python module (openvdb or pyopenvdb)" in r["error"], r["error"]
+    assert "vdb" not in r["files"] and r["volumes"] == []
 
 
 CYCLES = (

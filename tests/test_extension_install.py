@@ -1,4 +1,4 @@
-"""The built extension zip installs and enables in a bare Blender (bpy 5.2 and 4.5)."""
+"""The built extension zip installs and enables in a bare Blender (bpy 5.2, 4.5 and 4.2)."""
 
 import zipfile
 
@@ -51,7 +51,7 @@ def test_zip_holds_only_what_a_user_needs():
     assert not [n for n in names if n.endswith((".cpp", ".h", ".pyc")) or "test" in n]
 
 
-@pytest.mark.parametrize("blender", ["5.2", "4.5"])
+@pytest.mark.parametrize("blender", ["5.2", "4.5", "4.2"])
 def test_zip_installs_and_enables(blender):
     r = run_in_blender(CHECK, blender=blender)
     info = r["info"]

@@ -41,7 +41,7 @@ def read(path, straight: bool = False) -> np.ndarray:
     return pixels
 
 
-@pytest.mark.parametrize("blender", ["5.2", "4.5"])
+@pytest.mark.parametrize("blender", ["5.2", "4.5", "4.2"])
 def test_without_openimageio_blender_writes_the_same_files(tmp_path, blender):
     r = run_in_blender(SCRIPT, blender=blender, args={"tmp": str(tmp_path), "path": str(FRAME0)})
     assert r["without"] == [False, []] and r["with"] is True

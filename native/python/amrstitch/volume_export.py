@@ -19,6 +19,7 @@ first, or pass any OpenVDB Python module as ``openvdb=``).
 from __future__ import annotations
 
 import glob
+import importlib
 import math
 import os
 import sys
@@ -216,19 +217,31 @@ def data_min(h: Hierarchy) -> float:
     return float(min(finite)) if finite else float("nan")
 
 
+# Blender's OpenVDB module: "openvdb" from Blender 4.4 on, "pyopenvdb" in 4.2 and 4.3
+# (the same bindings under the older name).
+_VDB_NAMES = ("openvdb", "pyopenvdb")
+
+
+def _import_vdb() -> ModuleType | None:
+    for name in _VDB_NAMES:
+        try:
+            return importlib.import_module(name)
+        except ImportError:
+            continue
+    return None
+
+
 def blender_openvdb() -> ModuleType:
-    """Blender's bundled ``openvdb`` module (also with the pip ``bpy`` module).
+    """Blender's bundled OpenVDB module (also with the pip ``bpy`` module).
 
-    Inside Blender it is on sys.path already. The pip ``bpy`` wheel ships it under
+    Inside Blender it is on sys.path already, as ``openvdb`` (Blender 4.4+) or
+    ``pyopenvdb`` (4.2, 4.3). The pip ``bpy`` wheel ships it under
     ``bpy/<version>/python/lib/python3.X/site-packages`` without putting that folder on
-    sys.path; this adds it (after ``import bpy``).
+    sys.path; this adds it (after ``import bpy``). The pip ``bpy`` 4.2 wheel has none.
     """
-    try:
-        import openvdb  # noqa: PLC0415
-
-        return openvdb
-    except ImportError:
-        pass
+    vdb = _import_vdb()
+    if vdb is not None:
+        return vdb
     try:
         import bpy  # noqa: PLC0415
     except ImportError as exc:
@@ -241,9 +254,14 @@ def blender_openvdb() -> ModuleType:
     for folder in glob.glob(os.path.join(root, "python", "lib", py, "site-packages")):
         if folder not in sys.path:
             sys.path.append(folder)
-    import openvdb  # noqa: PLC0415
-
-    return openvdb
+    vdb = _import_vdb()
+    if vdb is None:
+        raise ImportError(
+            f"this Blender ({bpy.app.version_string}) has no OpenVDB Python module "
+            "(openvdb or pyopenvdb); Blender's own downloads ship one, the pip bpy 4.2 "
+            "wheel does not"
+        )
+    return vdb
 
 
 def export_vdb(
