@@ -1,6 +1,7 @@
-"""Application handlers: series boxes follow the frame, paths become blend-relative on
-save, and a loaded .blend shows its frame's steps. All persistent (they survive loading
-another file) and removed again on unregister."""
+"""Application handlers: series boxes follow the frame (replaced box meshes outlive a
+running render), paths become blend-relative on save, and a loaded .blend shows its
+frame's steps. All persistent (they survive loading another file) and removed again on
+unregister."""
 
 import bpy
 from bpy.app.handlers import persistent
@@ -11,6 +12,16 @@ from . import series_boxes, series_steps
 @persistent
 def frame_change_post(scene: bpy.types.Scene, *_args: object) -> None:
     series_boxes.show_scene_frame(scene)
+
+
+@persistent
+def render_init(*_args: object) -> None:
+    series_boxes.render_started()
+
+
+@persistent
+def render_done(*_args: object) -> None:
+    series_boxes.render_ended()
 
 
 @persistent
@@ -34,6 +45,9 @@ def load_post(*_args: object) -> None:
 
 _HANDLERS = (
     (bpy.app.handlers.frame_change_post, frame_change_post),
+    (bpy.app.handlers.render_init, render_init),
+    (bpy.app.handlers.render_complete, render_done),
+    (bpy.app.handlers.render_cancel, render_done),
     (bpy.app.handlers.save_pre, save_pre),
     (bpy.app.handlers.load_post, load_post),
 )

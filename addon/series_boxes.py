@@ -50,8 +50,38 @@ def show_hierarchy(coll: bpy.types.Collection, hierarchy: object) -> None:
         for mat in old.materials:
             mesh.materials.append(mat)
         obj.data = mesh
-        if old.users == 0:
-            bpy.data.meshes.remove(old)
+        _retire(old)
+
+
+# Box meshes replaced while a render runs (an animation's frame changes): removing one
+# then frees data the render's evaluated copies still point to, and bpy 4.2 crashes at
+# the next frame. They are removed when the render ends (handlers.render_ended).
+_rendering = False
+_retired: list[str] = []
+
+
+def render_started() -> None:
+    global _rendering
+    _rendering = True
+
+
+def render_ended() -> None:
+    global _rendering
+    _rendering = False
+    for name in _retired:
+        mesh = bpy.data.meshes.get(name)
+        if mesh is not None and mesh.users == 0:
+            bpy.data.meshes.remove(mesh)
+    _retired.clear()
+
+
+def _retire(mesh: bpy.types.Mesh) -> None:
+    if mesh.users:
+        return
+    if _rendering:
+        _retired.append(mesh.name)
+    else:
+        bpy.data.meshes.remove(mesh)
 
 
 def _level_object(item: bpy.types.PropertyGroup) -> bpy.types.Object | None:

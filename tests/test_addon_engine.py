@@ -99,6 +99,9 @@ scene.render.image_settings.color_mode = "RGBA"
 scene.render.filepath = tmp + "/anim/frame_"
 RESULT["anim"] = sorted(bpy.ops.render.render(animation=True))
 RESULT["anim_files"] = sorted(os.listdir(tmp + "/anim"))
+# The box meshes the frame changes replaced waited for the render's end, then went.
+RESULT["orphans_after_anim"] = [m.name for m in bpy.data.meshes
+                                if m.users == 0 and m.name.startswith(coll.name)]  # fmt: skip
 
 # --- a still through the engine at frame 2 (camera between its keys) as a float EXR
 def exr_settings():
@@ -318,8 +321,9 @@ RESULT["cache_mib"] = prefs.cache_mib
 prefs.cache_mib = 77
 RESULT["cache_limit"] = mod("dataset").cache().max_bytes
 RESULT["fh"] = bpy.types.AMR_FH_hierarchy.bl_file_extensions
-ours = lambda: [h.__name__ for h in bpy.app.handlers.frame_change_post
-                + bpy.app.handlers.save_pre + bpy.app.handlers.load_post
+H = bpy.app.handlers
+ours = lambda: [h.__name__ for h in H.frame_change_post + H.save_pre + H.load_post
+                + H.render_init + H.render_complete + H.render_cancel
                 if h.__module__.startswith(ADDON)]  # fmt: skip
 RESULT["handlers_before_off"] = ours()
 bpy.ops.preferences.addon_disable(module=ADDON)
@@ -339,9 +343,7 @@ def read(path: Path, kind: str = "float") -> np.ndarray:
     return pixels
 
 
-# Not 4.2: bpy 4.2.23 segfaults in this script's series animation render, after the
-# first frame is saved, inside Blender (no add-on frame on the stack); README, Platforms.
-@pytest.mark.parametrize("blender", ["5.2", "4.5"])
+@pytest.mark.parametrize("blender", ["5.2", "4.5", "4.2"])
 def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender):
     project = tmp_path / "project"
     paths = write_series(project / "data")
@@ -387,6 +389,8 @@ def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender
     # The animation: numbered files, all different, none blank.
     assert r["anim"] == ["FINISHED"]
     assert r["anim_files"] == ["frame_0001.png", "frame_0002.png", "frame_0003.png"]
+    # Removing them during the render crashed bpy 4.2 at the second frame.
+    assert r["orphans_after_anim"] == []
     frames = [read(tmp_path / "anim" / n, "uint8") for n in r["anim_files"]]
     for a in frames:
         assert a.shape == (SIZE[1], SIZE[0], 4) and a[..., 3].max() > 20
@@ -472,7 +476,9 @@ def test_engine_renders_series_animation_still_and_moved_blend(tmp_path, blender
     assert r["cache_mib"] >= 64 and r["cache_limit"] == 77 << 20
     extensions = r["fh"].split(";")
     assert extensions[0] == ".npz" and extensions[1:] == [f".q{n:04d}" for n in range(72)]
-    assert sorted(r["handlers_before_off"]) == ["frame_change_post", "load_post", "save_pre"]
+    assert sorted(r["handlers_before_off"]) == [
+        "frame_change_post", "load_post", "render_done", "render_done", "render_init", "save_pre"
+    ]  # fmt: skip
     assert r["handlers_off"] == [] and not r["engine_off"]
     assert r["enable"] == ["FINISHED"] and r["enabled"]
     assert sorted(r["handlers_on"]) == sorted(r["handlers_before_off"])
