@@ -55,7 +55,7 @@ def show_hierarchy(coll: bpy.types.Collection, hierarchy: object) -> None:
 
 # Box meshes replaced while a render runs (an animation's frame changes): removing one
 # then frees data the render's evaluated copies still point to, and bpy 4.2 crashes at
-# the next frame. They are removed when the render ends (handlers.render_ended).
+# the next frame. They are removed when the render ends (handlers.render_done).
 _rendering = False
 _retired: list[str] = []
 
