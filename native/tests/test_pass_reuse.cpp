@@ -31,7 +31,7 @@ TEST(PassReuse, MatchesItemsByKindAndIndex) {
     const std::vector<PassItem> next = {item(kRegion, 0, true), item(kRegion, 1),
                                         item(kRegion, 2),       item(kBlock, 0, false, 12),
                                         item(kCell, 5),         item(kCell, 7)};
-    const ReuseMap m = match_items(prev, next);
+    const ReuseMap m = match_items(prev, next, same_items(prev, next));
     ASSERT_EQ(m.status.size(), next.size());
     EXPECT_EQ(m.status[0], ItemReuse::Kept);  // split at the holes it now skips
     EXPECT_EQ(m.status[1], ItemReuse::Kept);
@@ -50,11 +50,13 @@ TEST(PassReuse, RunsCutOtherwiseKeepNothing) {
     // are never stored.
     for (const auto& [p, n] : {std::pair{skip, whole}, std::pair{whole, skip},
                                std::pair{split, whole}, std::pair{whole, split}}) {
-        const ReuseMap m = match_items({p}, {n});
+        const std::vector<PassItem> prev = {p}, next = {n};
+        const ReuseMap m = match_items(prev, next, same_items(prev, next));
         EXPECT_EQ(m.status[0], ItemReuse::Fresh);
         EXPECT_EQ(m.from_prev[0], ReuseMap::kGone);
     }
-    EXPECT_EQ(match_items({skip}, {skip}).status[0], ItemReuse::Kept);
+    const std::vector<PassItem> both = {skip};
+    EXPECT_EQ(match_items(both, both, same_items(both, both)).status[0], ItemReuse::Kept);
 }
 
 TEST(PassReuse, HolePiecesAreNotStored) {

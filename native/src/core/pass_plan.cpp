@@ -118,8 +118,8 @@ PassPlan plan_pass(const Mesh& mesh, const DualBlocks& blocks, const Camera& cam
                    const PassLevels& levels, PassPlan* earlier) {
     PassPlan plan;
     plan.items = select_items(mesh, blocks, levels);
-    const std::vector<uint32_t> same =
-        earlier ? same_items(earlier->items, plan.items) : std::vector<uint32_t>{};
+    if (earlier) plan.earlier = same_items(earlier->items, plan.items);
+    const std::vector<uint32_t>& same = plan.earlier;
     std::vector<PassItem>& items = plan.items;
     const Hierarchy& h = mesh.hierarchy();
     const auto& regions = mesh.regular_regions();

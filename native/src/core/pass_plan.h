@@ -57,6 +57,9 @@ bool item_in_pass(const Mesh& mesh, const DualBlocks& blocks, const PassItem& it
 
 struct PassPlan {
     std::vector<PassItem> items;
+    // Per item: its index in the `earlier` plan plan_pass was given (same_items), kNoItem
+    // where that plan lacks it; empty without one.
+    std::vector<uint32_t> earlier;
     std::vector<HoleInfo> holes;
     std::vector<std::vector<uint64_t>> clear;  // per region or block item: transparent cubes
 };

@@ -26,11 +26,11 @@ Runs runs_stored(const PassItem& it) {
 
 }  // namespace
 
-ReuseMap match_items(const std::vector<PassItem>& prev, const std::vector<PassItem>& next) {
+ReuseMap match_items(const std::vector<PassItem>& prev, const std::vector<PassItem>& next,
+                     const std::vector<uint32_t>& same) {
     ReuseMap map;
     map.from_prev.assign(prev.size(), ReuseMap::kGone);
     map.status.assign(next.size(), ItemReuse::Fresh);
-    const std::vector<uint32_t> same = same_items(prev, next);
     for (size_t j = 0; j < next.size(); ++j) {
         const uint32_t i = same[j];
         if (i == kNoItem) continue;

@@ -40,7 +40,9 @@ struct ReuseMap {
     std::vector<uint32_t> from_prev;  // per previous item: its index in this pass, or kGone
     std::vector<ItemReuse> status;    // per item of this pass
 };
-ReuseMap match_items(const std::vector<PassItem>& prev, const std::vector<PassItem>& next);
+// `same`: same_items(prev, next) (PassPlan::earlier of the plan built on prev's).
+ReuseMap match_items(const std::vector<PassItem>& prev, const std::vector<PassItem>& next,
+                     const std::vector<uint32_t>& same);
 
 // One tile's sorted segments (pixel p's are segs[first[p] .. first[p + 1])).
 struct StoredTile {

@@ -121,11 +121,9 @@ struct PatchRoot {
     bool ok;
 };
 
-// The patch point whose projection is the ray (the origin of the shear frame) on the
-// patch line at parameter u (from q0 q1 to q3 q2).
 // Does the ray (the origin of the sheared frame) pass outside the bounding box of the n
 // sheared points by more than kHullMargin of their extent `scale` (max |x|, |y|)? The
-// margin is 100x what the patches' tolerance (kNear in parameters, at most 8e-6 scale in
+// margin is 125x what the patches' tolerance (kNear in parameters, at most 8e-6 scale in
 // position) can reach, and the triangles' predicates are exact, so whatever this rejects
 // the full test would have rejected too: faces sharing an edge still decide alike.
 constexpr double kHullMargin = 1e-3;
@@ -141,6 +139,8 @@ inline bool hull_misses(const Sheared* p, int n, double scale) {
     return lox > m || hix < -m || loy > m || hiy < -m;
 }
 
+// The patch point whose projection is the ray (the origin of the shear frame) on the
+// patch line at parameter u (from q0 q1 to q3 q2).
 PatchRoot patch_point(const Sheared* p, double u, double scale) {
     PatchRoot r{u, 0, 0, -INFINITY, 0, false};
     if (!std::isfinite(u)) return r;

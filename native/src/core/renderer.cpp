@@ -177,7 +177,7 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
 
     // What this pass takes from the previous one, and what it keeps for the next.
     ReuseMap map;
-    if (reuse) map = match_items(store_.plan.items, plan.items);
+    if (reuse) map = match_items(store_.plan.items, plan.items, plan.earlier);
     const bool keep = settings_.reuse_bytes > 0 && pass < finest_;
     std::vector<uint8_t> next_keeps;
     if (keep) {
@@ -215,13 +215,12 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
             TileRays& tile = wk.tile;
             tile_rays(t, grid, tile);
             wk.sink.clear();
-            wk.emitter.reset();
+            wk.emitter.reset_crossings();
             StoredTile* stored = keep || reuse ? &store_.tiles[t] : nullptr;
             const bool from_store = reuse && stored->valid;
             for (uint64_t b = bins.start[t]; b < bins.start[t + 1]; ++b) {
                 const uint32_t k = bins.items[b];
-                const ItemReuse how = from_store ? map.status[k] : ItemReuse::Fresh;
-                if (how == ItemReuse::Kept) continue;
+                if (from_store && map.status[k] == ItemReuse::Kept) continue;
                 wk.emitter.emit(k, shading_for(tf_, settings_, plan.items[k].level), tile, wk.sink);
             }
             const size_t npix = tile.rays.size();

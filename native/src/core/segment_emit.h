@@ -34,8 +34,7 @@ class SegmentEmitter {
     // Emits item k of the plan over the pixels of `tile` inside the item's bounds.
     void emit(size_t k, const Shading& sh, const TileRays& tile, SegmentSink& sink);
     const Crossings& crossings() const { return crossings_; }
-    // Ready for the next tile.
-    void reset() { crossings_ = Crossings{}; }
+    void reset_crossings() { crossings_ = Crossings{}; }
 
   private:
     void emit_march(const PassItem& it, const std::vector<uint64_t>& clear, const Shading& sh,
