@@ -28,6 +28,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 sys.path.insert(0, str(Path(__file__).parent))
 import amrstitch  # noqa: E402
 
+import common  # noqa: E402
 import generated  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -48,20 +49,13 @@ def median_build(h: amrstitch.Hierarchy, runs: int = 5) -> tuple[float, amrstitc
     return statistics.median(times), mesh
 
 
-def _status_kb(field: str) -> int:
-    for line in Path("/proc/self/status").read_text().splitlines():
-        if line.startswith(field + ":"):
-            return int(line.split()[1])
-    raise RuntimeError(f"no {field} in /proc/self/status")
-
-
 def rss_growth_mb(n0: int, threads: int) -> float:
     """Peak resident set during one build minus the resident set before it (Linux)."""
     h = generated.shell_hierarchy(n0)
-    before = _status_kb("VmRSS")
+    before = common.proc_status_kb("VmRSS")
     Path("/proc/self/clear_refs").write_text("5")  # restart the peak (VmHWM) from now
     mesh = amrstitch.Mesh(h, threads=threads)
-    peak = _status_kb("VmHWM")
+    peak = common.proc_status_kb("VmHWM")
     del mesh
     return (peak - before) / 1024
 

@@ -158,19 +158,10 @@ def load_scene(path: Path) -> tuple[common.View, amrstitch.TransferFunction]:
 
 
 # ------------------------------------------------------------------ memory children
-def vm_kb(key: str) -> float:
-    """/proc/self/status's VmRSS or VmHWM (kB). Not getrusage's ru_maxrss: Linux carries
-    that over fork and exec, so a child would report at least its parent's size."""
-    for line in Path("/proc/self/status").read_text().splitlines():
-        if line.startswith(key + ":"):
-            return float(line.split()[1])
-    raise RuntimeError(f"{key} not in /proc/self/status")
-
-
 def memory_child(side: str, plotfile: str, field: str, scene: str, threads: int) -> None:
     """Runs in a child process: load, build, render once; prints one JSON line."""
     view, tf = load_scene(Path(scene))
-    base = vm_kb("VmRSS")
+    base = common.proc_status_kb("VmRSS")
     t = time.perf_counter()
     if side == "ours":
         h = amrstitch.load(plotfile, field)
@@ -180,7 +171,7 @@ def memory_child(side: str, plotfile: str, field: str, scene: str, threads: int)
         yv = common.YtView(Path(plotfile), field, view, tf, side == "yt ghost", threads)
         yv.build()
         yv.render_raw()
-    peak = vm_kb("VmHWM")
+    peak = common.proc_status_kb("VmHWM")
     print(
         json.dumps(
             {

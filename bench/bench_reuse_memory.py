@@ -16,19 +16,11 @@ import statistics
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import amrstitch
 
 import common
 import generated
-
-
-def vm_hwm_mb() -> float:
-    for line in Path("/proc/self/status").read_text().splitlines():
-        if line.startswith("VmHWM:"):
-            return float(line.split()[1]) / 1024
-    raise RuntimeError("VmHWM not in /proc/self/status")
 
 
 def child(case: str, size: str, threads: int, budget: float) -> None:
@@ -37,7 +29,7 @@ def child(case: str, size: str, threads: int, budget: float) -> None:
     tf = common.tf_by_volume(generated.production_field, common.bounding_box(h))
     mesh = amrstitch.Mesh(h)
     cam = common.oblique_view(h, int(w), int(hp or w)).camera()
-    before = vm_hwm_mb()
+    before = common.proc_status_kb("VmHWM") / 1024
     times = []
     for _ in range(3):
         t = time.perf_counter()
@@ -45,11 +37,9 @@ def child(case: str, size: str, threads: int, budget: float) -> None:
         times.append(time.perf_counter() - t)
         kept = max(p.stats["reuse_bytes"] for p in passes) / 2**20
         del passes
-    print(
-        json.dumps(
-            dict(all_s=statistics.median(times), before_mb=before, peak_mb=vm_hwm_mb(), kept=kept)
-        )
-    )
+    peak = common.proc_status_kb("VmHWM") / 1024
+    row = dict(all_s=statistics.median(times), before_mb=before, peak_mb=peak, kept=kept)
+    print(json.dumps(row))
 
 
 def main() -> None:

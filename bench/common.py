@@ -6,7 +6,8 @@
   emission/absorption tables (see yt_transfer_function);
 - the analytic ground truth: the field itself integrated along every pixel's ray
   (vectorised numpy, emission-absorption with amrstitch's transfer-function semantics);
-- interleaved timing (median of several runs).
+- interleaved timing (median of several runs);
+- the process's resident memory (proc_status_kb).
 
 Benchmarks, never tests.
 """
@@ -35,6 +36,16 @@ SHARED = {
     "plt2_F": (DATA / "amrex/plt2_F", "temp"),
     "plt_eb_3d": (DATA / "amrex/plt_eb_3d", "density"),
 }
+
+
+# -------------------------------------------------------------------------- memory
+def proc_status_kb(key: str) -> float:
+    """/proc/self/status's VmRSS or VmHWM (kB, Linux). Not getrusage's ru_maxrss: Linux
+    carries that over fork and exec, so a child would report at least its parent's size."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith(key + ":"):
+            return float(line.split()[1])
+    raise RuntimeError(f"{key} not in /proc/self/status")
 
 
 # ---------------------------------------------------------------------------- view
