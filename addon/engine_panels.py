@@ -32,6 +32,7 @@ class RENDER_PT_amr_stitch(bpy.types.Panel):
         col.prop(s, "samples_per_cell")
         col.prop(s, "mapping")
         col.prop(s, "order")
+        col.prop(s, "min_cell_pixels")
         col.prop(s, "check_watertight")
 
 

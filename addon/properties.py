@@ -220,6 +220,16 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
         max=256,
         soft_max=32,
     )
+    min_cell_pixels: FloatProperty(
+        name="Level of Detail",
+        description="Leave out the levels whose cells all appear smaller than this many "
+        "pixels in the view, with every finer level (0: render every level). Faster "
+        "previews of deep hierarchies at an error bench/LEVELS.md measures",
+        default=0.0,
+        min=0.0,
+        soft_max=4.0,
+        precision=2,
+    )
     check_watertight: BoolProperty(
         name="Check Watertight",
         description="Also project transparent cells and count the pixels whose ray "

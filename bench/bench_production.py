@@ -59,21 +59,6 @@ GENERATED = ("gen_3.7M", "gen_40M")
 DEFAULT_CASES = (*GENERATED, *common.SHARED)
 
 
-def measured_commit() -> str:
-    """The checkout's commit when amrstitch is imported from it (PYTHONPATH=native/python,
-    "+dirty native" with uncommitted native changes); otherwise the installed wheel's
-    origin is unknown here and the label says so."""
-    git = ["git", "-C", str(HERE)]
-    head = subprocess.run([*git, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
-    commit = head.stdout.strip()
-    if not Path(amrstitch.__file__).resolve().is_relative_to(common.ROOT / "native"):
-        return f"wheel (checkout at {commit})"
-    dirty = subprocess.run(
-        [*git, "status", "--porcelain", "--", "native"], capture_output=True, text=True
-    )
-    return commit + ("+dirty native" if dirty.stdout.strip() else "")
-
-
 # ------------------------------------------------------------------ the machine's limit
 def sample_loop_limits() -> dict:
     """Samples per second of one core in sample_loop.cpp, per build and kernel (best of
@@ -524,7 +509,7 @@ def main() -> None:
     sizes = args.sizes or (["128"] if args.quick else ["512", "1920x1080"])
     threads = args.threads or ([2] if args.quick else [1, 2])
     runs = args.runs or (1 if args.quick else 3)
-    args.commit = measured_commit()
+    args.commit = common.measured_commit()
     results = Path(tempfile.mkdtemp()) if args.quick else common.RESULTS
     limits = {} if args.no_limits else sample_loop_limits()
     for k, v in limits.get("rates", {}).items():

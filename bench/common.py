@@ -15,6 +15,7 @@ Benchmarks, never tests.
 from __future__ import annotations
 
 import statistics
+import subprocess
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -46,6 +47,21 @@ def proc_status_kb(key: str) -> float:
         if line.startswith(key + ":"):
             return float(line.split()[1])
     raise RuntimeError(f"{key} not in /proc/self/status")
+
+
+def measured_commit() -> str:
+    """The checkout's commit when amrstitch is imported from it (PYTHONPATH=native/python,
+    "+dirty native" with uncommitted native changes); otherwise the installed wheel's
+    origin is unknown here and the label says so."""
+    git = ["git", "-C", str(ROOT)]
+    head = subprocess.run([*git, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    commit = head.stdout.strip()
+    if not Path(amrstitch.__file__).resolve().is_relative_to(ROOT / "native"):
+        return f"wheel (checkout at {commit})"
+    dirty = subprocess.run(
+        [*git, "status", "--porcelain", "--", "native"], capture_output=True, text=True
+    )
+    return commit + ("+dirty native" if dirty.stdout.strip() else "")
 
 
 # ---------------------------------------------------------------------------- view

@@ -33,7 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 NATIVE = ROOT / "native"
 CORE = NATIVE / "src" / "core"
 # The image tests that decide; -x stops at the first failure (one failure kills).
-TESTS = ["tests/test_render_oracle.py", "tests/test_golden.py"]
+TESTS = ["tests/test_render_oracle.py", "tests/test_golden.py", "tests/test_render_levels.py"]
 
 
 @dataclass(frozen=True)
@@ -56,6 +56,20 @@ class Mutation:
 # stay, pass k + 1 only marches the regions again; tests/test_render_reuse.py's work
 # test catches it).
 MUTATIONS = [
+    Mutation(
+        "cut_keeps_finer_levels",
+        "pass_plan.cpp",
+        "(level >= pl.coarsest && level <= pl.finest && removed_at > pl.mesh_finest)",
+        "(level >= pl.coarsest && removed_at > pl.mesh_finest)",
+        "bottom-up passes with levels left out draw the cells of the levels left out",
+    ),
+    Mutation(
+        "cell_pixels_first_corner",
+        "view_levels.cpp",
+        "if (d < dmin) {",
+        "if (d < dmin && c == 0) {",
+        "the per-view level choice measures cells at a box's first corner, not its nearest",
+    ),
     # --- the three bugs of issue 11 ---
     Mutation(
         "yz_swap",
@@ -268,8 +282,8 @@ MUTATIONS = [
     Mutation(
         "bottom_up_level",
         "pass_plan.cpp",
-        ": (level >= pl.coarsest && removed_at > pl.mesh_finest);",
-        ": (level > pl.coarsest && removed_at > pl.mesh_finest);",
+        "(level >= pl.coarsest && level <= pl.finest && removed_at > pl.mesh_finest);",
+        "(level > pl.coarsest && level <= pl.finest && removed_at > pl.mesh_finest);",
         "bottom-up: the pass's coarsest level's stitch cells left out",
     ),
     # --- progressive reuse (pass_reuse.h) ---

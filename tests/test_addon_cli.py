@@ -28,6 +28,9 @@ RESULT["rc_missing"] = cli.amr_render([ARGS["tmp"] + "/nothing.q", "--out", ARGS
 RESULT["rc_check"] = cli.amr_render([ARGS["tmp"] + "/scene.blend", "--out", ARGS["tmp"] + "/check",
                                      "--size", "32", "24", "--check-watertight"])
 RESULT["checked"] = bpy.context.scene.amr.dataset.amr.check_watertight
+RESULT["rc_lod"] = cli.amr_render([ARGS["tmp"] + "/scene.blend", "--out", ARGS["tmp"] + "/lod",
+                                   "--size", "32", "24", "--min-cell-pixels", "1e9"])
+RESULT["lod"] = bpy.context.scene.amr.dataset.amr.min_cell_pixels
 job = importlib.import_module(ADDON + ".addon.render_job")
 RESULT["reports"] = [job.watertight_report(u) for u in ([0, 0, 0], [0, 2, 0], [None, None], [])]
 """
@@ -45,6 +48,14 @@ def images(folder: Path) -> dict[str, np.ndarray]:
 def test_blender_cli_command_renders_data_and_blend(tmp_path):
     r = run_in_blender(CLI, args={"tmp": str(tmp_path), "data": str(FRAME0)})
     assert (r["rc_data"], r["rc_blend"], r["rc_missing"], r["rc_check"]) == (0, 0, 1, 0)
+    # Level of detail: no level but 0 has cells of 1e9 pixels, so one pass, level 0's.
+    assert r["rc_lod"] == 0 and r["lod"] == 1e9
+    lod = images(tmp_path / "lod")
+    assert sorted(lod) == ["fort_q0000.exr", "fort_q0000_pass0.exr"]
+    np.testing.assert_array_equal(lod["fort_q0000.exr"], lod["fort_q0000_pass0.exr"])
+    np.testing.assert_array_equal(
+        lod["fort_q0000_pass0.exr"], images(tmp_path / "blend")["fort_q0000_pass0.exr"]
+    )
     assert r["camera"] and r["checked"]
     ok, cracked, off, empty = r["reports"]
     assert ok[0] == "INFO" and "0, 0, 0" in ok[1]
@@ -81,6 +92,17 @@ def test_python_m_amrstitch_render_without_blender(tmp_path):
     assert len([n for n in found if "_pass" in n]) == 3  # three levels, top-down
     assert found["fort_q0000.exr"].shape == (30, 40, 4)
     assert all(np.isfinite(i).all() and i[..., 3].max() > 0.01 for i in found.values())
+    lod = tmp_path / "lod"
+    proc = subprocess.run(
+        [sys.executable, "-m", "amrstitch", "render", str(FRAME0), "--out", str(lod),
+         "--size", "40", "30", "--eye", "5", "-4", "3", "--min-cell-pixels", "1e9"],
+        env={"PYTHONPATH": str(site), "PATH": "/usr/bin:/bin"},
+        capture_output=True, text=True, timeout=300, cwd=tmp_path,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    few = images(lod)
+    assert sorted(few) == ["fort_q0000.exr", "fort_q0000_pass0.exr"]  # level 0 only
+    np.testing.assert_array_equal(few["fort_q0000_pass0.exr"], found["fort_q0000_pass0.exr"])
     bad = subprocess.run(
         [sys.executable, "-m", "amrstitch", "render", str(tmp_path / "none"), "--out", str(out)],
         env={"PYTHONPATH": str(site)}, capture_output=True, text=True, timeout=60,

@@ -257,6 +257,7 @@ def render_command(args: argparse.Namespace) -> int:
         order=args.order,
         samples_per_cell=args.samples_per_cell,
         mapping=args.mapping,
+        min_cell_pixels=args.min_cell_pixels,
     )
     full = None
     for index, rendered in enumerate(

@@ -46,9 +46,19 @@ from ._core import (
     Renderer,
     RenderSettings,
     TransferFunction,
+    finest_level_for_view,
+    level_cell_pixels,
 )
 
-__all__ = ["RenderPass", "render", "render_image", "render_settings", "REFERENCE_SAMPLES"]
+__all__ = [
+    "RenderPass",
+    "ViewLevels",
+    "render",
+    "render_image",
+    "render_settings",
+    "view_levels",
+    "REFERENCE_SAMPLES",
+]
 
 # samples_per_cell of quality="reference": midpoint sums converge as 1/n^2, so 64 samples
 # per cell crossing put the quadrature error far below the interpolation differences.
@@ -72,6 +82,15 @@ class RenderPass:
     image: np.ndarray
     levels: tuple[int, ...]
     stats: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class ViewLevels:
+    """Per level, the largest size in pixels of its cells in a view (0: none visible, inf:
+    a box reaches the eye plane), and the finest level a render keeps."""
+
+    cell_pixels: tuple[float, ...]
+    finest_level: int
 
 
 def _weights(values: Sequence[float] | None, name: str) -> list[float]:
@@ -144,6 +163,8 @@ def render_settings(
     clip: ClipBox | np.ndarray | None = None,
     image_dtype: Literal["float32", "float64"] = "float32",
     reuse_memory_mb: float = 512.0,
+    max_level: int | None = None,
+    min_cell_pixels: float = 0.0,
 ) -> RenderSettings:
     """The native RenderSettings for render()'s arguments (validated, enums resolved)."""
     if quality is not None:
@@ -170,6 +191,13 @@ def render_settings(
     if not math.isfinite(reuse_memory_mb) or reuse_memory_mb < 0:
         raise ValueError("reuse_memory_mb must be finite and >= 0")
     s.reuse_bytes = int(reuse_memory_mb * 2**20)
+    if max_level is not None:
+        if isinstance(max_level, bool) or int(max_level) != max_level or max_level < 0:
+            raise ValueError("max_level must be None or an integer >= 0")
+        s.max_level = int(max_level)
+    if not math.isfinite(min_cell_pixels) or min_cell_pixels < 0:
+        raise ValueError("min_cell_pixels must be finite and >= 0")
+    s.min_cell_pixels = float(min_cell_pixels)
     _ray_range(camera, depth, clip, s)
     return s
 
@@ -195,6 +223,8 @@ def render(
     clip: ClipBox | np.ndarray | None = None,
     image_dtype: Literal["float32", "float64"] = "float32",
     reuse_memory_mb: float = 512.0,
+    max_level: int | None = None,
+    min_cell_pixels: float = 0.0,
 ) -> Iterator[RenderPass]:
     """Render the mesh level by level; returns an iterator of RenderPass.
 
@@ -232,6 +262,13 @@ def render(
     how many of its segments it took from the pass before. What a pass keeps grows with
     the pixels and the cells they see: 74 MB for a 3.7M-cell hierarchy at 512x512 and
     345 MB at 1920x1080 (bench/bench_reuse_memory.py); progressive=False keeps nothing.
+    max_level: render levels 0..max_level only (None: all). min_cell_pixels: per-view
+    level choice, a level-of-detail knob: a level whose cells all appear smaller than this
+    many pixels in this view (view_levels(): the longest cell edge at the box corner
+    nearest the camera, over the visible boxes) is left out, with every finer level;
+    level 0 always stays and 0 keeps every level. Either way the image is exactly that of
+    the mesh of the levels kept (``Mesh(h, max_level=L)``), and the passes stop at L;
+    what leaving levels out costs in error and saves in time is in bench/LEVELS.md.
     """
     settings = render_settings(
         camera,
@@ -250,6 +287,8 @@ def render(
         clip=clip,
         image_dtype=image_dtype,
         reuse_memory_mb=reuse_memory_mb,
+        max_level=max_level,
+        min_cell_pixels=min_cell_pixels,
     )
     renderer = Renderer(mesh, camera, tf, settings)
     first = 0 if progressive else renderer.num_passes - 1
@@ -268,6 +307,15 @@ def _passes(
             return
         image, levels, stats = out
         yield RenderPass(image=image, levels=tuple(levels), stats=stats)
+
+
+def view_levels(mesh: Mesh, camera: Camera, min_cell_pixels: float = 0.0) -> ViewLevels:
+    """How large each level's cells appear in this view, and the finest level render()
+    keeps with this min_cell_pixels (see render())."""
+    if not math.isfinite(min_cell_pixels) or min_cell_pixels < 0:
+        raise ValueError("min_cell_pixels must be finite and >= 0")
+    pixels = level_cell_pixels(mesh, camera)
+    return ViewLevels(tuple(pixels), finest_level_for_view(pixels, float(min_cell_pixels)))
 
 
 def render_image(mesh: Mesh, camera: Camera, tf: TransferFunction, **kwargs: Any) -> RenderPass:

@@ -9,6 +9,7 @@
 #include "bindings/bindings.h"
 #include "bindings/interruptible.h"
 #include "core/renderer.h"
+#include "core/view_levels.h"
 
 namespace py = pybind11;
 
@@ -110,6 +111,11 @@ void bind_render(py::module_& m) {
                        "Images in float64 instead of float32 (for compositing renders).")
         .def_readwrite("reuse_bytes", &RenderSettings::reuse_bytes,
                        "Memory for the segments a pass keeps for the next (0: no reuse).")
+        .def_readwrite("max_level", &RenderSettings::max_level,
+                       "Finest level rendered (-1: the mesh's finest).")
+        .def_readwrite("min_cell_pixels", &RenderSettings::min_cell_pixels,
+                       "Leave out the levels whose cells all appear smaller than this many "
+                       "pixels, with every finer level (0: keep all).")
         .def_property(
             "debug_pixel",
             [](const RenderSettings& s) -> py::object {
@@ -164,11 +170,33 @@ and `cancelled` is True.
             "progress", [](const RenderControl& c) { return c.progress.load(); },
             "Fraction (0..1) of the current pass's tiles done.");
 
+    m.def(
+        "level_cell_pixels",
+        [](const Mesh& mesh, const Camera& camera) {
+            const Hierarchy& h = mesh.hierarchy();
+            py::gil_scoped_release release;
+            return level_cell_pixels(h, camera_in_mesh_frame(camera, h, mesh.max_level()),
+                                     mesh.max_level());
+        },
+        py::arg("mesh"), py::arg("camera"),
+        "Per level of the mesh: the largest size, in pixels, a cell edge of that level has "
+        "in this view (0: no box visible, inf: a box reaches the eye plane).");
+    m.def("finest_level_for_view", &finest_level_for_view, py::arg("cell_pixels"),
+          py::arg("min_cell_pixels"),
+          "The finest level l whose levels 1..l all have cell_pixels >= min_cell_pixels.");
+
     py::class_<Renderer>(m, "Renderer", "Low-level renderer; use amrstitch.render().")
         .def(py::init<const Mesh&, const Camera&, const TransferFunction&, RenderSettings>(),
              py::arg("mesh"), py::arg("camera"), py::arg("tf"), py::arg("settings"),
              py::keep_alive<1, 2>())
         .def_property_readonly("num_passes", &Renderer::num_passes)
+        .def_property_readonly("finest_level", &Renderer::finest_level,
+                               "The finest level rendered (settings may leave levels out).")
+        .def_property_readonly(
+            "level_cell_pixels", &Renderer::level_cell_pixels,
+            "Per level up to the mesh's finest (or max_level): the largest size, in pixels, "
+            "a cell edge of that level has in this view (0: no box visible, inf: a box "
+            "reaches the eye plane).")
         .def("pass_levels", &Renderer::pass_levels, py::arg("index"))
         .def(
             "render_pass",

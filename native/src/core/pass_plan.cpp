@@ -88,8 +88,9 @@ std::vector<uint32_t> same_items(const std::vector<PassItem>& prev,
 }
 
 bool cell_in_pass(const PassLevels& pl, int level, int32_t removed_at) {
-    return pl.top_down ? (level <= pl.pass && pl.pass < removed_at)
-                       : (level >= pl.coarsest && removed_at > pl.mesh_finest);
+    return pl.top_down
+               ? (level <= pl.pass && pl.pass < removed_at)
+               : (level >= pl.coarsest && level <= pl.finest && removed_at > pl.mesh_finest);
 }
 
 bool item_in_pass(const Mesh& mesh, const DualBlocks& blocks, const PassItem& it,

@@ -46,7 +46,7 @@ struct PassLevels {
     int coarsest = 0, finest = 0;
     bool top_down = true;
     int pass = 0;
-    int mesh_finest = 0;  // finest level of the mesh
+    int mesh_finest = 0;  // finest level rendered: the mesh's, or below where levels are left out
 };
 PassLevels pass_levels_of(PassOrder order, int pass, int mesh_finest);
 // Is a cell (or block) of `level`, replaced from pass removed_at on, part of the pass?

@@ -58,6 +58,11 @@ struct RenderSettings {
     // Progressive reuse (pass_reuse.h): memory the segments kept from one pass for the
     // next may take; tiles beyond it are rendered from scratch. 0: every pass from scratch.
     size_t reuse_bytes = size_t{512} << 20;
+    // Levels rendered (view_levels.h): at most 0..max_level (-1: all), and without the
+    // levels whose cells all appear smaller than min_cell_pixels in this view (0: keep
+    // them). The image is then that of the mesh of the kept levels, exactly.
+    int max_level = -1;
+    double min_cell_pixels = 0.0;
 };
 
 // The shading of one level's cells under these settings.

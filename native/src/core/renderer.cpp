@@ -12,6 +12,7 @@
 #include "core/pass_plan.h"
 #include "core/segment_sink.h"
 #include "core/thread_pool.h"
+#include "core/view_levels.h"
 
 namespace amrstitch {
 
@@ -94,10 +95,18 @@ Renderer::Renderer(const Mesh& mesh, const Camera& camera, const TransferFunctio
     check_range(settings_.range,
                 static_cast<size_t>(camera_.width()) * static_cast<size_t>(camera_.height()));
     to_mesh_frame(settings_.range, mesh_.hierarchy());
-    // The finest level present in the mesh (a mesh may be built for fewer levels).
+    if (settings_.max_level < -1) throw std::invalid_argument("render: max_level must be >= -1");
+    if (!(settings_.min_cell_pixels >= 0) || !std::isfinite(settings_.min_cell_pixels)) {
+        throw std::invalid_argument("render: min_cell_pixels must be finite and >= 0");
+    }
+    // The finest level present in the mesh (a mesh may be built for fewer levels), then
+    // the levels the settings keep.
     finest_ = 0;
     for (const auto& r : mesh_.regular_regions()) finest_ = std::max(finest_, r.level);
     for (const auto& c : mesh_.explicit_cells()) finest_ = std::max(finest_, int(c.level));
+    if (settings_.max_level >= 0) finest_ = std::min(finest_, settings_.max_level);
+    cell_pixels_ = amrstitch::level_cell_pixels(mesh_.hierarchy(), camera_, finest_);
+    finest_ = std::min(finest_, finest_level_for_view(cell_pixels_, settings_.min_cell_pixels));
 }
 
 std::vector<int> Renderer::pass_levels(int pass) const {
@@ -139,14 +148,14 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
     result.levels = pass_levels(pass);
     const PassLevels pl = pass_levels_of(settings_.order, pass, finest_);
     const bool check = settings_.check_watertight;
-    // The chain check locates points in the pass's own mesh: the complete mesh's levels
-    // c..L for a bottom-up pass (the complete pass among them); for a top-down partial
-    // pass (levels 0..k) the mesh of those levels, built for the check only.
+    // The chain check locates points in the pass's own mesh: levels c..L of the mesh of
+    // the levels rendered (0..L); that is the mesh itself unless L is below its finest
+    // (a top-down partial pass, or levels left out), and then it is built for the check.
     PassMesh pass_mesh{&mesh_, pl.coarsest};
     std::unique_ptr<Mesh> partial;
     if (check && pl.finest < mesh_.max_level()) {
         partial = std::make_unique<Mesh>(mesh_.shared_hierarchy(), pl.finest, settings_.threads);
-        pass_mesh = {partial.get(), 0};
+        pass_mesh = {partial.get(), pl.coarsest};
     }
 
     const TileGrid grid(camera_.width(), camera_.height(), settings_.tile_size);

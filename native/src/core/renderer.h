@@ -82,7 +82,9 @@ class Renderer {
              RenderSettings settings);
 
     int num_passes() const { return finest_ + 1; }
-    int finest_level() const { return finest_; }
+    int finest_level() const { return finest_; }  // the finest level rendered
+    // Per mesh level up to the finest rendered: its cells' size on screen (view_levels.h).
+    const std::vector<double>& level_cell_pixels() const { return cell_pixels_; }
     int width() const { return camera_.width(); }
     int height() const { return camera_.height(); }
     std::vector<int> pass_levels(int pass) const;
@@ -101,6 +103,7 @@ class Renderer {
     TransferFunction tf_;
     RenderSettings settings_;
     int finest_ = 0;
+    std::vector<double> cell_pixels_;
 };
 
 }  // namespace amrstitch

@@ -46,7 +46,10 @@ def add_series_parser(sub: argparse._SubParsersAction) -> None:
     cli_options.add_style_options(
         s, density=defaults.DEFAULT_DENSITY, background=DEFAULT_BACKGROUND
     )
-    cli_options.add_quality_options(s, samples_per_cell=4, mapping="exact", with_order=False)
+    # No per-view level choice: each brick would choose from its own boxes (seams).
+    cli_options.add_quality_options(
+        s, samples_per_cell=4, mapping="exact", with_order=False, with_level_choice=False
+    )
     s.add_argument("--threads", type=int, default=0, help="native threads per step (0: auto)")
     s.add_argument(
         "--bricks",
