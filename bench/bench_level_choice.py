@@ -2,7 +2,7 @@
 cells appear smaller than a threshold saves in time and costs in error.
 
     PYTHONPATH=native/python .venv/bin/python bench/bench_level_choice.py \
-        [--cases gen_3.7M gen_40M] [--thresholds 0 0.5 1 2] [--threads 2] [--no-yt]
+        [--cases gen_3.7M gen_40M] [--thresholds 0 1 2] [--zooms 1 4] [--threads 2] [--no-yt]
 
 For each generated case (bench_production's hierarchies, view and transfer function) and
 view (the whole hierarchy, and the same view zoomed 4x, where the finest cells appear 4x
@@ -10,7 +10,8 @@ larger), every threshold renders the final pass and all progressive passes (medi
 interleaved) at 512x512. Errors are RMSE over premultiplied RGBA against the analytic
 truth (common.truth_image, n = 1024) and against our own render with every level; yt 4.4
 renders the same view in the same run on gen_3.7M (its ratio column is yt's time over our
-final pass). A markdown table goes to stdout, the rows to bench/results/bench_level_choice.json.
+final pass). A markdown table goes to stdout; bench/results/bench_level_choice.{json,txt}
+keep the rows of every run (each with its commit), a rerun replacing its own.
 """
 
 from __future__ import annotations
@@ -99,10 +100,10 @@ def measure_view(name, h, mesh, view, tf, thresholds, threads, runs, yt_view) ->
 
 def table(rows: list[dict]) -> str:
     out = [
-        "| case | view | cell px per level | min_cell_pixels | levels kept | final s "
+        "| commit | case | view | cell px per level | min_cell_pixels | levels kept | final s "
         "| all passes s | yt s | yt / final | RMSE vs truth (yt) | RMSE vs all levels "
         "| max abs vs all levels |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         cpx = " / ".join(f"{v:.2g}" for v in r["cell_pixels"])
@@ -112,8 +113,9 @@ def table(rows: list[dict]) -> str:
         if "yt_rmse_truth" in r:
             err += f" ({r['yt_rmse_truth']:.2e})"
         out.append(
-            f"| {r['case']} | {r['view']} | {cpx} | {r['min_cell_pixels']:g} | "
-            f"{r['levels_kept']} | {r['final_s']:.3f} | {r['all_s']:.3f} | {yt} | {ratio} | "
+            f"| {r.get('commit', '-')} | {r['case']} | {r['view']} | {cpx} | "
+            f"{r['min_cell_pixels']:g} | {r['levels_kept']} | {r['final_s']:.3f} | "
+            f"{r['all_s']:.3f} | {yt} | {ratio} | "
             f"{err} | {r['rmse_full']:.2e} | {r['max_abs_full']:.2e} |"
         )
     return "\n".join(out)
@@ -122,7 +124,8 @@ def table(rows: list[dict]) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cases", nargs="+", default=["gen_3.7M", "gen_40M"])
-    ap.add_argument("--thresholds", type=float, nargs="+", default=[0, 0.5, 1, 2])
+    ap.add_argument("--thresholds", type=float, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--zooms", type=float, nargs="+", default=[1, 4], help="view zoom factors")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--no-yt", action="store_true")
@@ -142,18 +145,25 @@ def main() -> None:
                 plotfile = amrstitch.write_plotfile(h, Path(tmp) / name)
                 yt_view = common.YtView(plotfile, h.field, base, tf, False, a.threads)
                 yt_view.build()
-            for view in (base, zoomed(base, 4.0)):
+            for view in (zoomed(base, z) for z in a.zooms):
                 print(f"{name} {view.width_px}x{view.height_px} height {view.height:.3g}")
                 rows += measure_view(
                     name, h, mesh, view, tf, thresholds, a.threads, a.runs, yt_view
                 )
     commit = a.commit or common.measured_commit()
+    for r in rows:
+        r["commit"] = commit
     print(f"\ncommit {commit}, threads {a.threads}, medians of {a.runs} interleaved rounds\n")
     print(table(rows))
+    # Rows of earlier runs stay unless this run measured the same case, view and threshold.
     RESULTS.mkdir(exist_ok=True)
-    (RESULTS / "bench_level_choice.json").write_text(
-        json.dumps(dict(commit=commit, rows=rows), indent=1)
-    )
+    path = RESULTS / "bench_level_choice.json"
+    old = json.loads(path.read_text())["rows"] if path.exists() else []
+    key = lambda r: (r["case"], r["view"], r["threads"], r["min_cell_pixels"])  # noqa: E731
+    mine = {key(r) for r in rows}
+    rows = [r for r in old if key(r) not in mine] + rows
+    path.write_text(json.dumps(dict(rows=rows), indent=1))
+    (RESULTS / "bench_level_choice.txt").write_text(table(rows) + "\n")
 
 
 if __name__ == "__main__":
