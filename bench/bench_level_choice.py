@@ -9,7 +9,7 @@ view (the whole hierarchy, and the same view zoomed 4x, where the finest cells a
 larger), every threshold renders the final pass and all progressive passes (medians of 3,
 interleaved) at 512x512. Errors are RMSE over premultiplied RGBA against the analytic
 truth (common.truth_image, n = 1024) and against our own render with every level; yt 4.4
-renders the same view in the same run on gen_3.7M (its ratio column is yt's time over our
+renders the same view in the same run (its ratio column is yt's time over our
 final pass). A markdown table goes to stdout; bench/results/bench_level_choice.{json,txt}
 keep the rows of every run (each with its commit), a rerun replacing its own.
 """
@@ -141,7 +141,7 @@ def main() -> None:
             base = common.oblique_view(h, 512, 512)
             tf = common.tf_by_volume(generated.production_field, common.bounding_box(h))
             yt_view = None
-            if not a.no_yt and name == "gen_3.7M":
+            if not a.no_yt:
                 plotfile = amrstitch.write_plotfile(h, Path(tmp) / name)
                 yt_view = common.YtView(plotfile, h.field, base, tf, False, a.threads)
                 yt_view.build()
