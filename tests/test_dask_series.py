@@ -338,3 +338,29 @@ def test_camera_path_from_a_blend(tmp_path):
     three = CameraPath(cameras=(CameraSpec(), CameraSpec(), CameraSpec()))
     with pytest.raises(ValueError, match="frame range"):
         three.at(0, 2, Domain((0.0,) * 3, (1.0,) * 3, (0.0, 1.0)), SIZE)
+
+
+def test_level_choice_over_a_series_and_refused_for_bricks(tmp_path):
+    """min_cell_pixels reaches every step's render; bricks refuse it (each brick would
+    choose its levels from its own boxes)."""
+    steps = series(tmp_path, 2)
+    base = dict(size=SIZE, range=(1.0, 3.5), samples_per_cell=2)
+    cams = CameraPath(orbit_deg=40.0)
+
+    def frames(name: str, **kw) -> list[np.ndarray]:
+        res = render_series(steps, tmp_path / name, cams, RenderSettings(**base, **kw),
+                            workers=0, on_step=None)  # fmt: skip
+        return [read_exr(r["files"][0]) for r in res]
+
+    coarse = frames("lod", min_cell_pixels=1e9)  # no level but 0 has cells that large
+    level0 = frames("l0", max_level=0)
+    full = frames("all")
+    for c, z, f in zip(coarse, level0, full, strict=True):
+        np.testing.assert_allclose(c, z, rtol=0, atol=1e-6)
+        assert np.abs(c - f).max() > 1e-4  # level 1 was left out (a smooth field: 8e-4)
+    settings = RenderSettings(**base, min_cell_pixels=1.0)
+    with pytest.raises(ValueError, match="min_cell_pixels needs whole steps"):
+        render_series(steps, tmp_path / "b", cams, settings, workers=0, bricks=2, on_step=None)
+    args = ["render-series", *steps, "--out", str(tmp_path / "cli"), "--workers", "0",
+            "--size", "8", "8", "--min-cell-pixels", "1", "--bricks", "2"]  # fmt: skip
+    assert main(args) == 1

@@ -34,7 +34,14 @@ import numpy as np
 from .brick_reader import crop_hierarchy, header_value_range, load_region, plotfile_layout
 from .composite import over, reduce_tree
 from .kdtree import Brick, Layout, Node, layout_of_hierarchy, split
-from .settings import CameraSpec, Domain, RenderSettings, level_weights, transfer_function
+from .settings import (
+    CameraSpec,
+    Domain,
+    RenderSettings,
+    level_weights,
+    refuse_level_choice,
+    transfer_function,
+)
 
 DEFAULT_GHOST = 1  # level-0 cells; see the module docstring
 
@@ -202,6 +209,7 @@ def render_bricked(
     single-process render(mesh, camera, tf) up to rounding (1e-6 per channel).
     """
     settings = settings or RenderSettings()
+    refuse_level_choice(settings)
     if workers == 0 and client is None and scheduler is None:
         p = plan(source, bricks, ghost, settings.field, settings.max_level)
         return render_bricked_here(p, _framed(p, camera, settings), settings, with_stats=True)

@@ -46,10 +46,7 @@ def add_series_parser(sub: argparse._SubParsersAction) -> None:
     cli_options.add_style_options(
         s, density=defaults.DEFAULT_DENSITY, background=DEFAULT_BACKGROUND
     )
-    # No per-view level choice: each brick would choose from its own boxes (seams).
-    cli_options.add_quality_options(
-        s, samples_per_cell=4, mapping="exact", with_order=False, with_level_choice=False
-    )
+    cli_options.add_quality_options(s, samples_per_cell=4, mapping="exact", with_order=False)
     s.add_argument("--threads", type=int, default=0, help="native threads per step (0: auto)")
     s.add_argument(
         "--bricks",
@@ -96,6 +93,7 @@ def series_command(args: argparse.Namespace) -> int:
             saturation=tuple(args.saturation or ()),
             samples_per_cell=args.samples_per_cell,
             mapping=args.mapping,
+            min_cell_pixels=args.min_cell_pixels,
             threads=args.threads,
         )
         results = render_series(

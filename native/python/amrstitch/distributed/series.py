@@ -20,7 +20,14 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
 
 from .cluster import dask_client, require_distributed
-from .settings import CameraPath, Domain, RenderSettings, domain_of, level_weights
+from .settings import (
+    CameraPath,
+    Domain,
+    RenderSettings,
+    domain_of,
+    level_weights,
+    refuse_level_choice,
+)
 from .settings import transfer_function as make_transfer_function
 from .steps import expand_steps, frame_name
 
@@ -85,6 +92,7 @@ def render_step(
         level_saturation=level_weights(settings.saturation, n),
         samples_per_cell=settings.samples_per_cell,
         mapping=settings.mapping,
+        min_cell_pixels=settings.min_cell_pixels,
         threads=settings.threads,
     )
     t3 = time.perf_counter()
@@ -155,6 +163,8 @@ def render_series(
     os.makedirs(out, exist_ok=True)
     if bricks < 1:
         raise ValueError(f"bricks {bricks} must be >= 1")
+    if bricks > 1:
+        refuse_level_choice(settings)
     job = _Job(steps, out, cameras, settings, retries, skip_existing, on_step, bricks)
     run = _bricked if bricks > 1 else _distributed
     if workers == 0 and client is None and scheduler is None:

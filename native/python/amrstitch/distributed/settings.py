@@ -56,6 +56,8 @@ class RenderSettings:
     saturation: tuple[float, ...] = ()
     samples_per_cell: int = 4
     mapping: str = "exact"
+    # Per-view level choice (render()'s min_cell_pixels); whole steps only, not bricks.
+    min_cell_pixels: float = 0.0
     threads: int = 0  # native threads per task; 0 = every core of the worker's machine
 
     def to_dict(self) -> dict:
@@ -396,3 +398,13 @@ def transfer_function(settings: RenderSettings, domain: Domain):  # noqa: ANN201
 def level_weights(values: Sequence[float], num_levels: int) -> list[float]:
     """Per-level weights padded with 1 (or cut) to the step's number of levels."""
     return (list(values) + [1.0] * num_levels)[:num_levels]
+
+
+def refuse_level_choice(settings: RenderSettings) -> None:
+    """Bricks cannot take the per-view level choice: each brick would choose its levels
+    from its own boxes, and neighbours that chose differently would meet at a seam."""
+    if settings.min_cell_pixels:
+        raise ValueError(
+            "min_cell_pixels needs whole steps: with bricks each brick would choose its "
+            "levels from its own boxes (use max_level to leave levels out of a bricked render)"
+        )
