@@ -229,6 +229,7 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
         min=0.0,
         soft_max=4.0,
         precision=2,
+        subtype="PIXEL",
     )
     check_watertight: BoolProperty(
         name="Check Watertight",
