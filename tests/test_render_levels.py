@@ -223,3 +223,19 @@ def test_native_settings_refuse_what_python_would():
         setattr(s, field_name, value)
         with pytest.raises(ValueError, match=field_name):
             amrstitch._core.Renderer(amrstitch.Mesh(h), cam, tf, s)
+
+
+def test_renderer_reports_the_sizes_it_chose_by():
+    h = case("mixed_2_4", field=smooth_field)
+    mesh = amrstitch.Mesh(h)
+    lo, hi = dual_domain(h)
+    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    cam = amrstitch.Camera.look_at(c + np.array([1.1, -1.4, 0.9]) * ext, c, (0, 0, 1), 30, 48, 40)
+    tf = amrstitch.TransferFunction(np.array([[1, 0.2, 0, 0.1], [0, 0.4, 1, 0.7]]), *h.value_range)
+    px = amrstitch.view_levels(mesh, cam).cell_pixels
+    r = amrstitch._core.Renderer(mesh, cam, tf, render_settings(cam, min_cell_pixels=px[1]))
+    assert tuple(r.level_cell_pixels) == px
+    assert (r.finest_level, r.num_passes) == (1, 2)
+    # Off (the default), the boxes are not visited and nothing is reported.
+    off = amrstitch._core.Renderer(mesh, cam, tf, render_settings(cam))
+    assert off.level_cell_pixels == [] and off.finest_level == 2

@@ -194,9 +194,9 @@ and `cancelled` is True.
                                "The finest level rendered (settings may leave levels out).")
         .def_property_readonly(
             "level_cell_pixels", &Renderer::level_cell_pixels,
-            "Per level up to the mesh's finest (or max_level): the largest size, in pixels, "
-            "a cell edge of that level has in this view (0: no box visible, inf: a box "
-            "reaches the eye plane).")
+            "With min_cell_pixels > 0, per level up to the mesh's finest (or max_level): the "
+            "largest size, in pixels, a cell edge of that level has in this view (0: no box "
+            "visible, inf: a box reaches the eye plane); empty otherwise.")
         .def("pass_levels", &Renderer::pass_levels, py::arg("index"))
         .def(
             "render_pass",

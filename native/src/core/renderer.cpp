@@ -105,8 +105,11 @@ Renderer::Renderer(const Mesh& mesh, const Camera& camera, const TransferFunctio
     for (const auto& r : mesh_.regular_regions()) finest_ = std::max(finest_, r.level);
     for (const auto& c : mesh_.explicit_cells()) finest_ = std::max(finest_, int(c.level));
     if (settings_.max_level >= 0) finest_ = std::min(finest_, settings_.max_level);
-    cell_pixels_ = amrstitch::level_cell_pixels(mesh_.hierarchy(), camera_, finest_);
-    finest_ = std::min(finest_, finest_level_for_view(cell_pixels_, settings_.min_cell_pixels));
+    // Measured only when asked for: it visits every box (0.2 us each).
+    if (settings_.min_cell_pixels > 0) {
+        cell_pixels_ = amrstitch::level_cell_pixels(mesh_.hierarchy(), camera_, finest_);
+        finest_ = std::min(finest_, finest_level_for_view(cell_pixels_, settings_.min_cell_pixels));
+    }
 }
 
 std::vector<int> Renderer::pass_levels(int pass) const {

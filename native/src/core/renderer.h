@@ -83,7 +83,8 @@ class Renderer {
 
     int num_passes() const { return finest_ + 1; }
     int finest_level() const { return finest_; }  // the finest level rendered
-    // Per mesh level up to the finest rendered: its cells' size on screen (view_levels.h).
+    // With min_cell_pixels > 0, per mesh level up to max_level: its cells' size on screen
+    // (view_levels.h); empty otherwise.
     const std::vector<double>& level_cell_pixels() const { return cell_pixels_; }
     int width() const { return camera_.width(); }
     int height() const { return camera_.height(); }
