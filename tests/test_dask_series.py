@@ -167,7 +167,17 @@ def test_unreachable_scheduler_is_a_clear_error_in_time(tmp_path, capsys):
 
 
 def _children() -> set[int]:
-    return {p.pid for p in psutil.Process().children(recursive=True)}
+    """Child processes, without multiprocessing's resource tracker: it starts with the
+    first worker pool of the interpreter and lives as long as the interpreter does, so a
+    test run alone (not after another that started it) would count it as left over."""
+    out = set()
+    for p in psutil.Process().children(recursive=True):
+        try:
+            if "multiprocessing.resource_tracker" not in " ".join(p.cmdline()):
+                out.add(p.pid)
+        except psutil.NoSuchProcess:
+            pass
+    return out
 
 
 def _wait_for_children(want: set[int], seconds: float = 30.0) -> set[int]:

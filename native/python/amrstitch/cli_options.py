@@ -100,7 +100,6 @@ def add_quality_options(
     order: str | None = None,
     with_order: bool = True,
     min_cell_pixels: float | None = 0.0,
-    with_level_choice: bool = True,
 ) -> None:
     """Riemann samples per cell, the linear or exact mapping, the per-view level choice
     and the pass order."""
@@ -108,13 +107,12 @@ def add_quality_options(
         "--samples-per-cell", type=int, default=samples_per_cell, help="Riemann samples per cell"
     )
     p.add_argument("--mapping", choices=("linear", "exact"), default=mapping)
-    if with_level_choice:
-        p.add_argument(
-            "--min-cell-pixels",
-            type=float,
-            default=min_cell_pixels,
-            metavar="PX",
-            help="leave out the levels whose cells all appear smaller than PX pixels (0: none)",
-        )
+    p.add_argument(
+        "--min-cell-pixels",
+        type=float,
+        default=min_cell_pixels,
+        metavar="PX",
+        help="leave out the levels whose cells all appear smaller than PX pixels (0: none)",
+    )
     if with_order:
         p.add_argument("--order", choices=("top-down", "bottom-up"), default=order)
