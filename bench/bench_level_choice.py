@@ -2,15 +2,16 @@
 cells appear smaller than a threshold saves in time and costs in error.
 
     PYTHONPATH=native/python .venv/bin/python bench/bench_level_choice.py \
-        [--cases gen_3.7M gen_40M] [--thresholds 0 1 2] [--zooms 1 4] [--threads 2] [--no-yt]
+        [--cases gen_3.7M gen_40M] [--thresholds 0 1 2] [--zooms 1 4] [--size 512x512]
+        [--threads 2] [--no-yt]
 
 For each generated case (bench_production's hierarchies, view and transfer function) and
 view (the whole hierarchy, and the same view zoomed 4x, where the finest cells appear 4x
 larger), every threshold renders the final pass and all progressive passes (medians of 3,
-interleaved) at 512x512. Errors are RMSE over premultiplied RGBA against the analytic
-truth (common.truth_image, n = 1024) and against our own render with every level; yt 4.4
-renders the same view in the same run (its ratio column is yt's time over our
-final pass). A markdown table goes to stdout; bench/results/bench_level_choice.{json,txt}
+interleaved) at 512x512 (--size WxH for another). Errors are RMSE over premultiplied RGBA
+against the analytic truth (common.truth_image, n = 1024) and against our own render with
+every level; yt 4.4 renders the same view in the same run (its ratio column is yt's time
+over our final pass). A markdown table goes to stdout; bench/results/bench_level_choice.{json,txt}
 keep the rows of every run (each with its commit), a rerun replacing its own.
 """
 
@@ -128,17 +129,19 @@ def main() -> None:
     ap.add_argument("--zooms", type=float, nargs="+", default=[1, 4], help="view zoom factors")
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--size", default="512x512", help="image size WxH")
     ap.add_argument("--no-yt", action="store_true")
     ap.add_argument("--commit", default=None, help="commit measured (default: git HEAD)")
     a = ap.parse_args()
     os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")  # as bench_production
     thresholds = sorted({0.0, *a.thresholds})
+    size = tuple(int(v) for v in a.size.split("x"))
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for name in a.cases:
             h = generated.production_hierarchy(name)
             mesh = amrstitch.Mesh(h)
-            base = common.oblique_view(h, 512, 512)
+            base = common.oblique_view(h, *size)
             tf = common.tf_by_volume(generated.production_field, common.bounding_box(h))
             yt_view = None
             if not a.no_yt:
