@@ -35,6 +35,36 @@ def _render(v: View, **kw) -> list[amrstitch.RenderPass]:
     )
 
 
+def _frame(h: amrstitch.Hierarchy) -> tuple[np.ndarray, float]:
+    """Centre and largest extent of the hierarchy's dual domain."""
+    lo, hi = dual_domain(h)
+    return (lo + hi) / 2, float(np.max(hi - lo))
+
+
+def _ramp(h: amrstitch.Hierarchy) -> amrstitch.TransferFunction:
+    return amrstitch.TransferFunction(
+        np.array([[1, 0.2, 0, 0.1], [0, 0.4, 1, 0.7]]), *h.value_range
+    )
+
+
+def _mixed_view(distance: float = 1.0):
+    """mixed_2_4, its mesh, an oblique look_at camera `distance` extents off its centre
+    and a ramp transfer function."""
+    h = case("mixed_2_4", field=smooth_field)
+    c, ext = _frame(h)
+    eye = c + np.array([1.1, -1.4, 0.9]) * ext * distance
+    cam = amrstitch.Camera.look_at(eye, c, (0, 0, 1), 30, 48, 40)
+    return h, amrstitch.Mesh(h), cam, _ramp(h)
+
+
+def _small_scene():
+    """lshape_r2 with an 8x8 camera and a flat transfer function: for argument checks."""
+    h = case("lshape_r2", field=smooth_field)
+    cam = amrstitch.Camera.look_at((3, -4, 3), (0.5, 0.5, 0.5), (0, 0, 1), 30, 8, 8)
+    tf = amrstitch.TransferFunction(np.array([[1, 1, 1, 0.5]] * 2), *h.value_range)
+    return amrstitch.Mesh(h), cam, tf
+
+
 @pytest.mark.parametrize("order, index", [("top-down", 1), ("bottom-up", 0), ("bottom-up", 1)])
 def test_left_out_levels_match_oracle(order, index):
     # mixed_2_4 has three levels; with max_level=1 the passes show levels 0..1 only:
@@ -61,11 +91,9 @@ def test_left_out_levels_match_oracle(order, index):
 @pytest.mark.parametrize("name", ["mixed_2_4", "deep"])
 def test_left_out_levels_render_as_the_mesh_of_the_levels_kept(order, name):
     h = case(name, field=smooth_field)
-    lo, hi = dual_domain(h)
-    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    c, ext = _frame(h)
     cam = amrstitch.Camera.look_at(c + np.array([1.2, -1.5, 1.0]) * ext, c, (0, 0, 1), 35, 40, 32)
-    vlo, vhi = h.value_range
-    tf = amrstitch.TransferFunction(np.array([[1, 0.2, 0, 0.1], [0, 0.4, 1, 0.7]]), vlo, vhi)
+    tf = _ramp(h)
     full = amrstitch.Mesh(h)
     for top in range(h.num_levels - 1):
         cut = list(amrstitch.render(full, cam, tf, order=order, max_level=top, threads=2))
@@ -123,8 +151,7 @@ def _expected_cell_pixels(h: amrstitch.Hierarchy, cam: amrstitch.Camera) -> list
 @pytest.mark.parametrize("perspective", [False, True])
 def test_cell_pixels_follow_the_camera(perspective):
     h = case("mixed_2_4", field=smooth_field)
-    lo, hi = dual_domain(h)
-    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    c, ext = _frame(h)
     eye = c + np.array([0.9, -1.3, 1.1]) * ext
     if perspective:
         cam = amrstitch.Camera.look_at(eye, c, (0, 0, 1), 40, 64, 48)
@@ -146,8 +173,7 @@ def test_cell_pixels_follow_the_camera(perspective):
 def test_cell_pixels_off_screen_and_at_the_eye():
     h = case("mixed_2_4", field=smooth_field)
     mesh = amrstitch.Mesh(h)
-    lo, hi = dual_domain(h)
-    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    c, ext = _frame(h)
     ex = np.array([1.0, 0, 0]) * ext
     away = amrstitch.Camera.look_at(c + 2 * ex, c + 3 * ex, (0, 0, 1), 30, 16, 16)
     assert amrstitch.view_levels(mesh, away).cell_pixels == (0.0, 0.0, 0.0)
@@ -161,12 +187,7 @@ def test_cell_pixels_off_screen_and_at_the_eye():
 
 
 def test_min_cell_pixels_keeps_the_levels_whose_cells_are_large_enough():
-    h = case("mixed_2_4", field=smooth_field)
-    mesh = amrstitch.Mesh(h)
-    lo, hi = dual_domain(h)
-    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
-    cam = amrstitch.Camera.look_at(c + np.array([1.1, -1.4, 0.9]) * ext, c, (0, 0, 1), 30, 48, 40)
-    tf = amrstitch.TransferFunction(np.array([[1, 0.2, 0, 0.1], [0, 0.4, 1, 0.7]]), *h.value_range)
+    _, mesh, cam, tf = _mixed_view()
     px = amrstitch.view_levels(mesh, cam).cell_pixels
     cases = [
         (0.0, 2),
@@ -186,9 +207,7 @@ def test_min_cell_pixels_keeps_the_levels_whose_cells_are_large_enough():
     both = list(amrstitch.render(mesh, cam, tf, max_level=0, min_cell_pixels=px[2]))
     assert [p.levels for p in both] == [(0,)]
     # A zoomed-in view keeps the finest level at a threshold the whole view drops it at.
-    zoom = amrstitch.Camera.look_at(
-        c + np.array([1.1, -1.4, 0.9]) * ext / 4, c, (0, 0, 1), 30, 48, 40
-    )
+    _, _, zoom, _ = _mixed_view(distance=0.25)
     assert amrstitch.view_levels(mesh, zoom, px[1]).finest_level == 2
 
 
@@ -204,34 +223,25 @@ def test_min_cell_pixels_keeps_the_levels_whose_cells_are_large_enough():
     ],
 )
 def test_bad_level_settings_are_refused(kw):
-    h = case("lshape_r2", field=smooth_field)
-    cam = amrstitch.Camera.look_at((3, -4, 3), (0.5, 0.5, 0.5), (0, 0, 1), 30, 8, 8)
-    tf = amrstitch.TransferFunction(np.array([[1, 1, 1, 0.5]] * 2), *h.value_range)
+    mesh, cam, tf = _small_scene()
     with pytest.raises(ValueError, match="max_level|min_cell_pixels"):
-        amrstitch.render_image(amrstitch.Mesh(h), cam, tf, **kw)
+        amrstitch.render_image(mesh, cam, tf, **kw)
     if "min_cell_pixels" in kw:
         with pytest.raises(ValueError, match="min_cell_pixels"):
-            amrstitch.view_levels(amrstitch.Mesh(h), cam, kw["min_cell_pixels"])
+            amrstitch.view_levels(mesh, cam, kw["min_cell_pixels"])
 
 
 def test_native_settings_refuse_what_python_would():
-    h = case("lshape_r2", field=smooth_field)
-    cam = amrstitch.Camera.look_at((3, -4, 3), (0.5, 0.5, 0.5), (0, 0, 1), 30, 8, 8)
-    tf = amrstitch.TransferFunction(np.array([[1, 1, 1, 0.5]] * 2), *h.value_range)
+    mesh, cam, tf = _small_scene()
     for field_name, value in [("max_level", -2), ("min_cell_pixels", -0.5)]:
         s = render_settings(cam)
         setattr(s, field_name, value)
         with pytest.raises(ValueError, match=field_name):
-            amrstitch._core.Renderer(amrstitch.Mesh(h), cam, tf, s)
+            amrstitch._core.Renderer(mesh, cam, tf, s)
 
 
 def test_renderer_reports_the_sizes_it_chose_by():
-    h = case("mixed_2_4", field=smooth_field)
-    mesh = amrstitch.Mesh(h)
-    lo, hi = dual_domain(h)
-    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
-    cam = amrstitch.Camera.look_at(c + np.array([1.1, -1.4, 0.9]) * ext, c, (0, 0, 1), 30, 48, 40)
-    tf = amrstitch.TransferFunction(np.array([[1, 0.2, 0, 0.1], [0, 0.4, 1, 0.7]]), *h.value_range)
+    _, mesh, cam, tf = _mixed_view()
     px = amrstitch.view_levels(mesh, cam).cell_pixels
     r = amrstitch._core.Renderer(mesh, cam, tf, render_settings(cam, min_cell_pixels=px[1]))
     assert tuple(r.level_cell_pixels) == px

@@ -110,6 +110,12 @@ def _choice(table: dict, value: str, name: str):
         raise ValueError(f"{name} must be {names}, not {value!r}") from None
 
 
+def _min_cell_pixels(value: float) -> float:
+    if not math.isfinite(value) or value < 0:
+        raise ValueError("min_cell_pixels must be finite and >= 0")
+    return float(value)
+
+
 def _pixel_array(a: Any, shape: tuple[int, int], name: str) -> np.ndarray:
     arr = np.asarray(a, dtype=np.float64)
     if arr.shape != shape:
@@ -195,9 +201,7 @@ def render_settings(
         if isinstance(max_level, bool) or int(max_level) != max_level or max_level < 0:
             raise ValueError("max_level must be None or an integer >= 0")
         s.max_level = int(max_level)
-    if not math.isfinite(min_cell_pixels) or min_cell_pixels < 0:
-        raise ValueError("min_cell_pixels must be finite and >= 0")
-    s.min_cell_pixels = float(min_cell_pixels)
+    s.min_cell_pixels = _min_cell_pixels(min_cell_pixels)
     _ray_range(camera, depth, clip, s)
     return s
 
@@ -312,10 +316,10 @@ def _passes(
 def view_levels(mesh: Mesh, camera: Camera, min_cell_pixels: float = 0.0) -> ViewLevels:
     """How large each level's cells appear in this view, and the finest level render()
     keeps with this min_cell_pixels (see render())."""
-    if not math.isfinite(min_cell_pixels) or min_cell_pixels < 0:
-        raise ValueError("min_cell_pixels must be finite and >= 0")
     pixels = level_cell_pixels(mesh, camera)
-    return ViewLevels(tuple(pixels), finest_level_for_view(pixels, float(min_cell_pixels)))
+    return ViewLevels(
+        tuple(pixels), finest_level_for_view(pixels, _min_cell_pixels(min_cell_pixels))
+    )
 
 
 def render_image(mesh: Mesh, camera: Camera, tf: TransferFunction, **kwargs: Any) -> RenderPass:

@@ -41,6 +41,17 @@ struct IndexBox {
     bool aligned_to(int64_t ratio) const;
 };
 
+// Each index plus one: the upper lattice corner of a cube range's last cube.
+inline Index3 plus1(const Index3& i) { return {i[0] + 1, i[1] + 1, i[2] + 1}; }
+
+// The 8 corners of the axis-aligned box [lo, hi], corner c taking hi on axis k where bit
+// k of c is set (the corner order of mesh.h).
+inline void box_corners(const Vec3& lo, const Vec3& hi, Vec3 out[8]) {
+    for (int c = 0; c < 8; ++c) {
+        out[c] = {(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]};
+    }
+}
+
 // floor(a / b) for b > 0, also for negative a.
 inline int64_t floor_div(int64_t a, int64_t b) {
     int64_t q = a / b;

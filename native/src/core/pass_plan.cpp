@@ -9,14 +9,6 @@
 namespace amrstitch {
 namespace {
 
-Index3 plus1(const Index3& i) { return {i[0] + 1, i[1] + 1, i[2] + 1}; }
-
-void box_corners(const Vec3& lo, const Vec3& hi, Vec3* out) {
-    for (int c = 0; c < 8; ++c) {
-        out[c] = {(c & 1) ? hi[0] : lo[0], (c & 2) ? hi[1] : lo[1], (c & 4) ? hi[2] : lo[2]};
-    }
-}
-
 void off_screen(PassItem& it) {
     it.x0 = it.y0 = 0;
     it.x1 = it.y1 = -1;

@@ -8,8 +8,6 @@
 namespace amrstitch {
 namespace {
 
-Index3 plus1(const Index3& i) { return {i[0] + 1, i[1] + 1, i[2] + 1}; }
-
 // The ray's interval in a lattice box, clipped to the camera's [tmin, tmax]. A ray
 // grazing the box at an edge leaves a zero-length chaining link and no interval.
 bool box_interval(uint32_t pixel, const Ray& ray, const LatticeBox& box, SegmentSink& sink,

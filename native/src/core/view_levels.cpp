@@ -32,13 +32,13 @@ std::vector<double> level_cell_pixels(const Hierarchy& h, const Camera& camera, 
         const Level& lev = h.level(l);
         double best = 0;
         for (const IndexBox& b : lev.boxes) {
-            Vec3 corner[8];
-            for (int c = 0; c < 8; ++c) {
-                for (int k = 0; k < 3; ++k) {
-                    const int64_t i = (c >> k & 1) ? b.hi[k] + 1 : b.lo[k];
-                    corner[c][k] = org[k] + static_cast<double>(i) * lev.dx[k];
-                }
+            // The box's outer cell faces.
+            Vec3 lo, hi, corner[8];
+            for (int k = 0; k < 3; ++k) {
+                lo[k] = org[k] + static_cast<double>(b.lo[k]) * lev.dx[k];
+                hi[k] = org[k] + static_cast<double>(b.hi[k] + 1) * lev.dx[k];
             }
+            box_corners(lo, hi, corner);
             int x0, y0, x1, y1;
             if (!camera.pixel_bounds(corner, 8, x0, y0, x1, y1)) continue;
             // The corner nearest the camera (smallest depth) shows the largest cells.
