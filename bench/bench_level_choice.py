@@ -76,13 +76,12 @@ def measure_view(name, h, mesh, view, tf, thresholds, threads, runs, yt_view) ->
     rows = []
     for p in thresholds:
         img = warm[("final", p)].image
-        kept = amrstitch.view_levels(mesh, cam, p).finest_level
         row = dict(
             case=name,
             view=f"{view.width_px}x{view.height_px}, height {view.height:.3g}",
             threads=threads,
             min_cell_pixels=p,
-            levels_kept=kept + 1,
+            levels_kept=len(warm[("final", p)].levels),  # what the render drew
             cell_pixels=list(levels.cell_pixels),
             final_s=med[("final", p)],
             all_s=med[("all", p)],
