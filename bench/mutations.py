@@ -54,7 +54,8 @@ class Mutation:
 # come from the cut Riemann slabs; it survived as the equivalent mutant it is);
 # not cutting runs at the holes the next pass fills (PassItem::split_holes: the images
 # stay, pass k + 1 only marches the regions again; tests/test_render_reuse.py's work
-# test catches it).
+# test catches it); widening Camera::pixel_bounds (the old margin of a pixel or two:
+# same images, only slower; native/tests/test_pixel_bounds.cpp catches it).
 MUTATIONS = [
     Mutation(
         "cut_keeps_finer_levels",
@@ -69,6 +70,14 @@ MUTATIONS = [
         "if (d < dmin) {",
         "if (d < dmin && c == 0) {",
         "the per-view level choice measures cells at a box's first corner, not its nearest",
+    ),
+    Mutation(
+        "pixel_bounds_too_tight",
+        "camera.cpp",
+        "std::ceil(v - 0.5 - margin(v))",
+        "std::ceil(v - 0.5 + 0.25)",
+        "cells are not projected onto pixels whose centre lies within a quarter pixel of "
+        "their left or upper screen bound",
     ),
     # --- the three bugs of issue 11 ---
     Mutation(

@@ -90,15 +90,16 @@ def test_culling_transparent_cells_changes_no_pixel(name):
 def test_complete_pass_projects_every_cell_once(name):
     # Regular regions, dual blocks (box borders marched as one block) and the other
     # explicit cells together are exactly the complete mesh, when the whole volume is in
-    # view and nothing is culled.
+    # view and nothing is culled: projected where they cover a pixel centre, unseen
+    # (between pixel centres) elsewhere.
     h, mesh, c, ext = loaded(name)
     tf = amrstitch.TransferFunction([[1, 1, 1, 0.5]] * 2, *h.value_range, unit=ext)
     cam = oblique(c, ext, 32, fov=40)
     stats = amrstitch.render_image(mesh, cam, tf, check_watertight=True).stats
     counts = mesh.cell_counts()
-    assert stats["cells_projected"] == sum(
-        v for k, v in counts.items() if k != "folded_cubes_split"
-    )
+    total = sum(v for k, v in counts.items() if k != "folded_cubes_split")
+    assert stats["cells_projected"] + stats["unseen_cells"] == total
+    assert stats["cells_projected"] > 0 and stats["culled_cells"] == 0
     assert stats["unchained_pixels"] == 0
     if name != "amrex/plt_eb_3d":  # its one fine box has no same-level neighbour
         assert 0 < stats["dual_blocks"] < stats["explicit_cells"] / 10

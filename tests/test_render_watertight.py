@@ -122,8 +122,10 @@ def test_mesh_cases_chained(name):
         passes = list(amrstitch.render(mesh, cam, constant_tf(A), check_watertight=True))
         for p in passes:
             assert p.stats["unchained_pixels"] == 0, (name, cname, p.levels)
-        # Regions, dual blocks and the other explicit cells are the complete mesh, once.
-        assert passes[-1].stats["cells_projected"] == total, (name, cname)
+        # Regions, dual blocks and the other explicit cells are the complete mesh, once:
+        # projected where they cover a pixel centre, unseen elsewhere.
+        last = passes[-1].stats
+        assert last["cells_projected"] + last["unseen_cells"] == total, (name, cname)
         if uniform:
             expect = 1 - (1 - A) ** chord_lengths(cam, lo, hi)
             np.testing.assert_allclose(passes[-1].image[..., 3], expect, atol=2e-6)

@@ -52,6 +52,7 @@ py::dict stats_dict(const PassStats& s) {
     d["dual_blocks"] = s.dual_blocks;
     d["explicit_cells"] = s.explicit_cells;
     d["culled_cells"] = s.culled_cells;
+    d["unseen_cells"] = s.unseen_cells;
     d["peak_segment_bytes"] = s.peak_segment_bytes;
     d["bin_bytes"] = s.bin_bytes;
     d["reused_segments"] = s.reused_segments;

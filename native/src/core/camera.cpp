@@ -303,13 +303,20 @@ bool Camera::pixel_bounds(const Vec3* pts, int n, int& x0, int& y0, int& x1, int
         lo_x = lo_y = -INFINITY;
         hi_x = hi_y = INFINITY;
     }
-    // Centre px + 0.5 inside [lo, hi], with one pixel of margin for rounding.
-    auto lo_pix = [](double v, int size) {
-        const double f = std::floor(v - 0.5) - 1.0;
+    // Pixels whose centre px + 0.5 lies in [lo, hi] widened by kBoundsMargin: a cell
+    // lies in the convex hull of its corners, so no other ray can meet it. The margin
+    // covers the rounding of projection against ray generation (far below it in the
+    // mesh frame); it must stay small, since most stitch cells are below a pixel and a
+    // wider rectangle makes every one of them tested against pixels it cannot cover.
+    auto margin = [](double v) {
+        return std::isfinite(v) ? kBoundsMargin * (1.0 + std::fabs(v)) : 0.0;
+    };
+    auto lo_pix = [&](double v, int size) {
+        const double f = std::ceil(v - 0.5 - margin(v));
         return f < 0 ? 0 : (f > size ? size : static_cast<int>(f));
     };
-    auto hi_pix = [](double v, int size) {
-        const double f = std::ceil(v - 0.5) + 1.0;
+    auto hi_pix = [&](double v, int size) {
+        const double f = std::floor(v - 0.5 + margin(v));
         return f < -1 ? -1 : (f > size - 1 ? size - 1 : static_cast<int>(f));
     };
     x0 = lo_pix(lo_x, width_);

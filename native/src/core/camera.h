@@ -17,6 +17,9 @@ namespace amrstitch {
 
 // Most pixels a camera may have (width and height each at most 65536).
 constexpr int64_t kMaxPixels = int64_t(1) << 28;
+// Margin of pixel_bounds, relative to the projected coordinate (plus as much in pixels):
+// far above the rounding of a projection (about 1e-16 relative), far below a pixel.
+constexpr double kBoundsMargin = 1e-6;
 
 using Mat4 = std::array<std::array<double, 4>, 4>;  // row-major, acts on column vectors
 
@@ -53,7 +56,9 @@ class Camera {
     // Pixel coordinates (x right, y down, pixel centres at half-integers) and camera-space
     // depth (-z, positive in front). For depth <= 0 (perspective) x and y are NaN.
     std::array<double, 3> project(const Vec3& p) const;
-    // Conservative inclusive pixel range whose centres may see the convex hull of pts.
+    // Conservative inclusive pixel range whose centres may see the convex hull of pts:
+    // the centres inside its projection, widened by kBoundsMargin relative to the
+    // coordinate (camera.cpp).
     // Returns false when nothing can be visible (all points behind the eye).
     bool pixel_bounds(const Vec3* pts, int n, int& x0, int& y0, int& x1, int& y1) const;
 

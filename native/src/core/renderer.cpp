@@ -176,7 +176,10 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
             st.culled_cells += n;
             continue;
         }
-        if (!it.on_screen()) continue;
+        if (!it.on_screen()) {
+            st.unseen_cells += n;
+            continue;
+        }
         st.cells_projected += n;
         if (it.kind == kRegion) {
             ++st.regions;
