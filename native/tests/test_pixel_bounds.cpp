@@ -20,10 +20,20 @@ using testing::jittered_cell;
 
 constexpr int kWidth = 48, kHeight = 40;
 
-std::array<Camera, 2> cameras() {
+// Perspective, orthographic, and perspective from matrices with a lens shift and a
+// near clip plane (as Blender's cameras come).
+std::array<Camera, 3> cameras() {
+    const Camera look =
+        Camera::look_at({3.0, -2.5, 2.0}, {0.5, 0.5, 0.5}, {0, 0, 1}, 20.0, kWidth, kHeight);
+    const double f = 4.5, aspect = static_cast<double>(kWidth) / kHeight, n = 0.5, far = 50.0;
+    const Mat4 shifted{{{f / aspect, 0.0, 0.21, 0.0},
+                        {0.0, f, -0.13, 0.0},
+                        {0.0, 0.0, (far + n) / (n - far), 2.0 * far * n / (n - far)},
+                        {0.0, 0.0, -1.0, 0.0}}};
     return {
-        Camera::look_at({3.0, -2.5, 2.0}, {0.5, 0.5, 0.5}, {0, 0, 1}, 20.0, kWidth, kHeight),
-        Camera::orthographic({2.5, 2.0, -1.5}, {0.5, 0.5, 0.5}, {0, 0, 1}, 1.2, kWidth, kHeight)};
+        look,
+        Camera::orthographic({2.5, 2.0, -1.5}, {0.5, 0.5, 0.5}, {0, 0, 1}, 1.2, kWidth, kHeight),
+        Camera::from_matrices(look.world_to_camera(), shifted, kWidth, kHeight)};
 }
 
 // A jittered cell scaled by `size` about a random point of the unit cube.
@@ -53,8 +63,8 @@ void projected_range(const Camera& cam, const std::array<Vec3, 8>& p, double lo[
 TEST(PixelBounds, HoldEveryPixelWhoseRayMeetsTheCell) {
     std::mt19937_64 rng(7);
     const uint32_t vertex[8] = {0, 1, 2, 3, 4, 5, 6, 7};
-    int hits = 0;
     for (const Camera& cam : cameras()) {
+        int hits = 0;
         for (int n = 0; n < 300; ++n) {
             // From a tenth of a pixel to several pixels across.
             const double size = std::exp(std::uniform_real_distribution<double>(-5.0, -1.5)(rng));
@@ -77,8 +87,8 @@ TEST(PixelBounds, HoldEveryPixelWhoseRayMeetsTheCell) {
                 }
             }
         }
+        EXPECT_GT(hits, 1000);  // the cells were on screen
     }
-    EXPECT_GT(hits, 1000);  // the cells were on screen
 }
 
 TEST(PixelBounds, HoldOnlyPixelsWhoseCentreIsInTheProjection) {
