@@ -54,12 +54,13 @@ struct PassStats {
     uint64_t reused_segments = 0;     // of those, kept from the previous pass
     uint64_t cell_crossings = 0;      // ray-cell crossings (transparent cells included)
     uint64_t shaded_crossings = 0;    // of those, the ones sampled (not transparent)
-    uint64_t cells_projected = 0;     // cells (regular cubes + explicit cells) on pixels
-    uint64_t regions = 0;             // regular regions on screen
-    uint64_t dual_blocks = 0;         // dual blocks on screen (their cubes count as explicit)
-    uint64_t explicit_cells = 0;      // explicit cells on screen
-    uint64_t culled_cells = 0;        // transparent cells not projected (check off)
-    // Cells no pixel's ray can meet: off screen, or on screen between pixel centres.
+    // On screen below means over at least one pixel centre (Camera::pixel_bounds).
+    uint64_t cells_projected = 0;  // cells (regular cubes + explicit cells) on screen
+    uint64_t regions = 0;          // regular regions on screen
+    uint64_t dual_blocks = 0;      // dual blocks on screen (their cubes count as explicit)
+    uint64_t explicit_cells = 0;   // explicit cells on screen
+    uint64_t culled_cells = 0;     // transparent cells not projected (check off)
+    // Cells no pixel's ray can meet: outside the view, or between pixel centres.
     uint64_t unseen_cells = 0;
     uint64_t peak_segment_bytes = 0;  // segment buffers of all threads at their largest
     uint64_t bin_bytes = 0;           // tile bins
