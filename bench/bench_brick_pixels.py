@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -18,12 +17,15 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.append(str(ROOT / "native" / "python"))  # PYTHONPATH first
+sys.path.insert(0, str(ROOT / "bench"))
 
 import amrstitch  # noqa: E402
 from amrstitch.distributed import CameraSpec, RenderSettings  # noqa: E402
 from amrstitch.distributed.brick_reader import load_region  # noqa: E402
 from amrstitch.distributed.bricks import plan  # noqa: E402
 from amrstitch.distributed.settings import transfer_function  # noqa: E402
+
+import common  # noqa: E402
 
 
 def main() -> None:
@@ -51,9 +53,7 @@ def main() -> None:
     x = np.array([r["covered_pixels"] for r in rows], dtype=float)
     y = np.array([r["cpu_s"] for r in rows])
     b, a = np.polyfit(x, y, 1)
-    commit = subprocess.run(
-        ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True
-    ).stdout.strip()
+    commit = common.measured_commit()
     out = {
         "commit": commit,
         "cells": int(h.num_cells),

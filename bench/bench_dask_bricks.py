@@ -197,9 +197,9 @@ def main() -> None:
     for r in result["runs"]:  # cells a brick owns, beside what it loaded (ghost included)
         for st in r["stats"]:
             st["cells_own"] = brick_cells(layout, Brick(*map(tuple, st["brick"])))
-    commit = subprocess.run(
-        ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True, text=True
-    ).stdout.strip()
+    import common
+
+    commit = common.measured_commit()
     level0 = int(np.prod(layout.boxes[0][:, 1] - layout.boxes[0][:, 0] + 1, axis=1).sum())
     result.update(
         commit=commit,

@@ -11,7 +11,6 @@ mapping, exact faces). Writes bench/results/bench_faces.txt.
 from __future__ import annotations
 
 import argparse
-import subprocess
 
 import numpy as np
 
@@ -36,9 +35,7 @@ def main() -> None:
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--runs", type=int, default=3)
     args = ap.parse_args()
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False
-    ).stdout.strip()
+    commit = common.measured_commit()
     lines = [f"# bench_faces.py --size {args.size} --runs {args.runs}, commit {commit}"]
     lines.append("case threads faces median_s ratio rmse_vs_ref max_vs_ref")
     for name, h in cases():

@@ -14,7 +14,6 @@ range. Memory: OpenVDB's estimate of the grids in memory and the file size.
 from __future__ import annotations
 
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -29,7 +28,7 @@ import bpy  # noqa: E402,F401  (puts Blender's openvdb within reach)
 import amrstitch  # noqa: E402
 from amrstitch import volume_export  # noqa: E402
 
-from common import SHARED, tf_for  # noqa: E402
+from common import SHARED, measured_commit, tf_for  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
 POINTS = 200_000
@@ -126,9 +125,7 @@ def main() -> None:
             f"| {r['seconds']:.2f} | {r['grid_mb']:.2f} | {r['file_mb']:.2f} | {r['points']} "
             f"| {r['rmse']:.2e} | {r['max']:.2e} | {r['max_data']:.2e} |"
         )
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, cwd=RESULTS
-    ).stdout.strip()
+    commit = measured_commit()
     text = "\n".join([f"bench/bench_vdb.py at commit {commit}", "", *lines])
     print(text)
     RESULTS.mkdir(exist_ok=True)
