@@ -18,6 +18,7 @@ keep the rows of every run (each with its commit), a rerun replacing its own.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import statistics
@@ -36,15 +37,7 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 
 def zoomed(view: common.View, factor: float) -> common.View:
-    return common.View(
-        view.eye,
-        view.target,
-        view.up,
-        view.height / factor,
-        view.width_px,
-        view.height_px,
-        view.depth,
-    )
+    return dataclasses.replace(view, height=view.height / factor)
 
 
 def measure_view(name, h, mesh, view, tf, thresholds, threads, runs, yt_view) -> list[dict]:
