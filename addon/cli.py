@@ -25,7 +25,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--size", type=int, nargs=2, metavar=("W", "H"), help="image size")
     # Left open, an option keeps what the .blend holds (None: not given).
     cli_options.add_quality_options(
-        p, samples_per_cell=None, mapping=None, order=None, min_cell_pixels=None
+        p, samples_per_cell=None, mapping=None, order=None, min_cell_pixels=None, integration=None
     )
     cli_options.add_value_options(p)
     cli_options.add_style_options(
@@ -67,7 +67,7 @@ def _apply(args: argparse.Namespace, scene: bpy.types.Scene) -> None:
     look.legend_in_image = look.legend_in_image or args.legend_in_image
     if args.boxes:
         look.boxes_in_render, look.box_line_width = True, args.boxes
-    for name in ("samples_per_cell", "mapping", "order", "min_cell_pixels"):
+    for name in ("samples_per_cell", "mapping", "integration", "order", "min_cell_pixels"):
         value = getattr(args, name)
         if value is not None:
             value = value.upper().replace("-", "_") if isinstance(value, str) else value

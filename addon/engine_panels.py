@@ -31,6 +31,7 @@ class RENDER_PT_amr_stitch(bpy.types.Panel):
         col = layout.column()
         col.prop(s, "samples_per_cell")
         col.prop(s, "mapping")
+        col.prop(s, "integration")
         col.prop(s, "order")
         col.prop(s, "min_cell_pixels")
         col.prop(s, "check_watertight")

@@ -99,6 +99,7 @@ class VIEW3D_PT_amr_quality(_AMRPanel, bpy.types.Panel):
         layout.use_property_split = True
         layout.prop(s, "samples_per_cell")
         layout.prop(s, "mapping")
+        layout.prop(s, "integration")
         layout.prop(s, "order")
         layout.prop(s, "min_cell_pixels")
         layout.prop(s, "check_watertight")

@@ -246,6 +246,20 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
         ),
         default="EXACT",
     )
+    integration: EnumProperty(
+        name="Integration",
+        description="How each cell crossing is integrated",
+        items=(
+            ("SAMPLES", "Samples", "Midpoint Riemann-sum samples per cell (paper)"),
+            (
+                "PREINTEGRATED",
+                "Pre-Integrated",
+                "Pieces integrated over the transfer function: for sharp colour maps, "
+                "fewer pieces than samples for the same error",
+            ),
+        ),
+        default="SAMPLES",
+    )
     order: EnumProperty(
         name="Order",
         description="Order of the progressive passes",

@@ -31,6 +31,7 @@ class RenderSnapshot:
     order: str
     samples_per_cell: int
     mapping: str
+    integration: str = "samples"
     min_cell_pixels: float = 0.0
     check_watertight: bool = False
     background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # premultiplied
@@ -125,6 +126,7 @@ def snapshot(
         order=s.order.lower().replace("_", "-"),
         samples_per_cell=s.samples_per_cell,
         mapping=s.mapping.lower(),
+        integration=s.integration.lower(),
         min_cell_pixels=s.min_cell_pixels,
         check_watertight=s.check_watertight,
         frame=frame,
@@ -165,6 +167,7 @@ def passes(snap: RenderSnapshot, control: object, **limits: object) -> Iterator[
         order=snap.order,
         samples_per_cell=snap.samples_per_cell,
         mapping=snap.mapping,
+        integration=snap.integration,
         min_cell_pixels=snap.min_cell_pixels,
         control=control,
         check_watertight=snap.check_watertight,

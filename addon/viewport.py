@@ -15,7 +15,8 @@ from .worker import RenderWorker
 
 _FIELDS = ("path", "field", "max_level", "view", "projection", "width", "height", "rgba",
            "vmin", "vmax", "value_scale", "level_opacity", "level_saturation", "order",
-           "samples_per_cell", "mapping", "min_cell_pixels", "background")  # fmt: skip
+           "samples_per_cell", "mapping", "integration", "min_cell_pixels",
+           "background")  # fmt: skip
 
 
 def same_render(a: render_job.RenderSnapshot | None, b: render_job.RenderSnapshot) -> bool:

@@ -33,7 +33,12 @@ ROOT = Path(__file__).resolve().parents[1]
 NATIVE = ROOT / "native"
 CORE = NATIVE / "src" / "core"
 # The image tests that decide; -x stops at the first failure (one failure kills).
-TESTS = ["tests/test_render_oracle.py", "tests/test_golden.py", "tests/test_render_levels.py"]
+TESTS = [
+    "tests/test_render_oracle.py",
+    "tests/test_golden.py",
+    "tests/test_render_levels.py",
+    "tests/test_render_preintegrated.py",
+]
 
 
 @dataclass(frozen=True)
@@ -78,6 +83,34 @@ MUTATIONS = [
         "std::ceil(v - 0.5 + 0.25)",
         "cells are not projected onto pixels whose centre lies within a quarter pixel of "
         "their left or upper screen bound",
+    ),
+    Mutation(
+        "preintegration_unattenuated",
+        "preintegration.h",
+        "const double w = acc.T * o / m[0];",
+        "const double w = o / m[0];",
+        "a pre-integrated piece's emission is not attenuated by what lies in front of it",
+    ),
+    Mutation(
+        "preintegration_mean_at_end",
+        "preintegration.cpp",
+        "out = at(0.5 * (fa + fb));",
+        "out = at(fa);",
+        "a piece inside one table cell takes the integrand at its front end, not its middle",
+    ),
+    Mutation(
+        "preintegration_cumulative_doubled",
+        "preintegration.cpp",
+        "cum_[j - 1][k] + 0.5 * step_ * (g_[j - 1][k] + g_[j][k])",
+        "cum_[j - 1][k] + step_ * (g_[j - 1][k] + g_[j][k])",
+        "the cumulative integrals count every table cell twice (pieces across cells)",
+    ),
+    Mutation(
+        "preintegration_range_uncut",
+        "integrate.h",
+        "hi = std::min(b, r.cut1);",
+        "hi = b;",
+        "depth: a pre-integrated piece that a depth limit passes through is not cut",
     ),
     # --- the three bugs of issue 11 ---
     Mutation(

@@ -2,9 +2,12 @@
 
 Cases: (a) the shared AMRClaw frame 3 (density), (b) a generated three-level shell
 hierarchy (bench/generated.py, 48^3 base, 969 boxes) holding an analytic field, whose
-true image is the field itself integrated along each ray (common.truth_image).
+true image is the field itself integrated along each ray (common.truth_image), (c) the
+same shell under a sharp transfer function (two opacity bands 1/100 of the value range
+wide, iso-surface-like: the case pre-integration is for), against the reference.
 
-Knobs: samples_per_cell 1..32 with mapping "linear" and "exact"; image size; levels
+Knobs: samples_per_cell 1..32 with mapping "linear" and "exact"; integration
+"preintegrated" with 1..32 pieces per cell crossing (exact mapping); image size; levels
 rendered (Mesh(h, max_level=k)) and the progressive passes of one top-down render (time
 to pass k); tile_size. Peers: yt 4.4 with and without ghost zones (num_samples 3 and
 10), same process, same data (through a plotfile), same camera / transfer function /
@@ -31,6 +34,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
 import matplotlib  # noqa: E402
+import numpy as np  # noqa: E402
 
 import amrstitch  # noqa: E402
 
@@ -41,7 +45,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 SPC = (1, 2, 4, 8, 16, 32)
-DEFAULT = dict(samples_per_cell=2, mapping="linear", tile_size=32)
+DEFAULT = dict(samples_per_cell=2, mapping="linear", integration="samples", tile_size=32)
 FIELDS = [
     "case",
     "knob",
@@ -50,6 +54,7 @@ FIELDS = [
     "size",
     "samples_per_cell",
     "mapping",
+    "integration",
     "max_level",
     "tile_size",
     "yt_num_samples",
@@ -89,6 +94,17 @@ def settings_for(h, mesh, plotfile, view, tf, threads, sizes, quick, yt_samples)
                     **kw,
                 )
             )
+    for spc in SPC:
+        kw = dict(DEFAULT, samples_per_cell=spc, mapping="exact", integration="preintegrated")
+        s.append(
+            Setting(
+                "pieces per cell (preintegrated, exact)",
+                f"{spc}",
+                ours(mesh, view, tf, threads, **kw),
+                view.width_px,
+                **kw,
+            )
+        )
     for ts in (8, 16, 64, 128):
         kw = dict(DEFAULT, tile_size=ts)
         s.append(
@@ -136,7 +152,19 @@ def progressive(mesh, view, tf, threads, runs):
     return [statistics.median(t) for t in times], [min(t) for t in times], images
 
 
-def run_case(name, h, field, threads, runs, main_size, sizes, quick, tmp, yt_samples):
+def sharp_tf(h: amrstitch.Hierarchy) -> amrstitch.TransferFunction:
+    """tf_for's range, colours and unit with opacity in two narrow bands only (at 40 %
+    and 70 % of the range, Gaussian, 1/100 of it wide): shells like iso-surfaces."""
+    base = common.tf_for(h)
+    s = np.linspace(0.0, 1.0, 1024)
+    rgba = np.asarray(base.rgba, float)
+    rgba = np.stack([np.interp(s, np.linspace(0, 1, len(rgba)), rgba[:, k]) for k in range(4)], 1)
+    bands = np.exp(-(((s - 0.4) / 0.01) ** 2)) + np.exp(-(((s - 0.7) / 0.01) ** 2))
+    rgba[:, 3] = np.clip(0.9 * bands, 0.0, 0.9)
+    return amrstitch.TransferFunction(rgba, base.vmin, base.vmax, "linear", base.unit)
+
+
+def run_case(name, h, field, threads, runs, main_size, sizes, quick, tmp, yt_samples, tf=None):
     print(
         f"\n== {name}: {h.num_cells} cells, {h.num_levels} levels, main size "
         f"{main_size}, threads={threads}, median of {runs} interleaved runs ==",
@@ -144,7 +172,7 @@ def run_case(name, h, field, threads, runs, main_size, sizes, quick, tmp, yt_sam
     )
     plotfile = amrstitch.write_plotfile(h, tmp / name)
     view = common.oblique_view(h, main_size, main_size)
-    tf = common.tf_for(h)
+    tf = tf or common.tf_for(h)
     mesh = amrstitch.Mesh(h)
     box = common.bounding_box(h)
     refs, truths = {}, {}
@@ -202,7 +230,14 @@ def run_case(name, h, field, threads, runs, main_size, sizes, quick, tmp, yt_sam
         row.update(
             {
                 k: st.info.get(k, "")
-                for k in ("samples_per_cell", "mapping", "max_level", "tile_size", "yt_num_samples")
+                for k in (
+                    "samples_per_cell",
+                    "mapping",
+                    "integration",
+                    "max_level",
+                    "tile_size",
+                    "yt_num_samples",
+                )
             }
         )
         row["rmse_ref"], row["max_ref"] = common.errors(st.image, refs[st.size])
@@ -296,9 +331,11 @@ def main() -> None:
     rows = []
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
+        shell = generated.shell_hierarchy(48, 3)
         cases = [
             ("amrclaw_frame3", amrstitch.load(common.SHARED["amrclaw_frame3"][0], "density"), None),
-            ("shell_analytic", generated.shell_hierarchy(48, 3), generated.blast_field),
+            ("shell_analytic", shell, generated.blast_field),
+            ("shell_sharp", shell, None),
         ]
         for name, hierarchy, field in cases:
             rows += run_case(
@@ -312,6 +349,7 @@ def main() -> None:
                 args.quick,
                 tmp,
                 yt_samples,
+                tf=sharp_tf(hierarchy) if name == "shell_sharp" else None,
             )
     with open(out / "tradeoff.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=FIELDS)
@@ -339,10 +377,18 @@ def main() -> None:
         out / "tradeoff_shell_truth.png",
         "generated shell: error vs analytic truth",
     )
+    plot(
+        rows,
+        "shell_sharp",
+        "ref",
+        out / "tradeoff_shell_sharp.png",
+        "generated shell, sharp transfer function: error vs amrstitch reference",
+    )
     for case, key in (
         ("amrclaw_frame3", "rmse_ref"),
         ("shell_analytic", "rmse_ref"),
         ("shell_analytic", "rmse_truth"),
+        ("shell_sharp", "rmse_ref"),
     ):
         rs = [
             r

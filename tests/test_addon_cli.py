@@ -31,6 +31,9 @@ RESULT["checked"] = bpy.context.scene.amr.dataset.amr.check_watertight
 RESULT["rc_lod"] = cli.amr_render([ARGS["tmp"] + "/scene.blend", "--out", ARGS["tmp"] + "/lod",
                                    "--size", "32", "24", "--min-cell-pixels", "1e9"])
 RESULT["lod"] = bpy.context.scene.amr.dataset.amr.min_cell_pixels
+RESULT["rc_pre"] = cli.amr_render([ARGS["tmp"] + "/scene.blend", "--out", ARGS["tmp"] + "/pre",
+                                   "--size", "32", "24", "--integration", "preintegrated"])
+RESULT["pre"] = bpy.context.scene.amr.dataset.amr.integration
 job = importlib.import_module(ADDON + ".addon.render_job")
 RESULT["reports"] = [job.watertight_report(u) for u in ([0, 0, 0], [0, 2, 0], [None, None], [])]
 """
@@ -57,6 +60,13 @@ def test_blender_cli_command_renders_data_and_blend(tmp_path):
         lod["fort_q0000_pass0.exr"], images(tmp_path / "blend")["fort_q0000_pass0.exr"]
     )
     assert r["camera"] and r["checked"]
+    # Pre-integrated pieces: the option reaches the dataset and the renderer (another
+    # image of the same scene; tests/test_render_preintegrated.py holds it to the oracle).
+    assert r["rc_pre"] == 0 and r["pre"] == "PREINTEGRATED"
+    pre = images(tmp_path / "pre")["fort_q0000.exr"]
+    samples = images(tmp_path / "blend")["fort_q0000.exr"]
+    assert pre.shape == samples.shape and np.isfinite(pre).all()
+    assert 1e-4 < np.abs(pre - samples).max() < 0.1
     ok, cracked, off, empty = r["reports"]
     assert ok[0] == "INFO" and "0, 0, 0" in ok[1]
     assert cracked[0] == "WARNING" and "0, 2, 0" in cracked[1]

@@ -143,6 +143,10 @@ class Faces(Enum):
     TRIANGLES = 0
     EXACT = 1
 
+class Integration(Enum):
+    SAMPLES = 0
+    PREINTEGRATED = 1
+
 class RenderSettings:
     level_opacity: list[float]
     level_saturation: list[float]
@@ -150,6 +154,7 @@ class RenderSettings:
     samples_per_cell: int
     mapping: Mapping
     faces: Faces
+    integration: Integration
     threads: int
     tile_size: int
     background: Sequence[float]

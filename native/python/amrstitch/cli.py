@@ -257,6 +257,7 @@ def render_command(args: argparse.Namespace) -> int:
         order=args.order,
         samples_per_cell=args.samples_per_cell,
         mapping=args.mapping,
+        integration=args.integration,
         min_cell_pixels=args.min_cell_pixels,
     )
     full = None

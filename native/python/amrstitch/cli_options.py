@@ -100,13 +100,24 @@ def add_quality_options(
     order: str | None = None,
     with_order: bool = True,
     min_cell_pixels: float | None = 0.0,
+    integration: str | None = "samples",
 ) -> None:
-    """Riemann samples per cell, the linear or exact mapping, the per-view level choice
-    and the pass order."""
+    """Riemann samples per cell, the linear or exact mapping, samples or pre-integrated
+    pieces, the per-view level choice and the pass order."""
     p.add_argument(
-        "--samples-per-cell", type=int, default=samples_per_cell, help="Riemann samples per cell"
+        "--samples-per-cell",
+        type=int,
+        default=samples_per_cell,
+        help="Riemann samples (or pre-integrated pieces) per cell",
     )
     p.add_argument("--mapping", choices=("linear", "exact"), default=mapping)
+    p.add_argument(
+        "--integration",
+        choices=("samples", "preintegrated"),
+        default=integration,
+        help="midpoint samples per cell crossing, or pre-integrated pieces (for sharp "
+        "transfer functions; bench/TRADEOFF.md)",
+    )
     p.add_argument(
         "--min-cell-pixels",
         type=float,

@@ -39,6 +39,7 @@ import numpy as np
 from ._core import (
     Camera,
     Faces,
+    Integration,
     Mapping,
     Mesh,
     PassOrder,
@@ -67,11 +68,13 @@ REFERENCE_SAMPLES = 64
 OrderName = Literal["top-down", "bottom-up"]
 MappingName = Literal["linear", "exact"]
 FacesName = Literal["exact", "triangles"]
+IntegrationName = Literal["samples", "preintegrated"]
 ClipBox = tuple[Sequence[float], Sequence[float]]
 
 _ORDERS = {"top-down": PassOrder.TOP_DOWN, "bottom-up": PassOrder.BOTTOM_UP}
 _MAPPINGS = {"linear": Mapping.LINEAR, "exact": Mapping.EXACT}
 _FACES = {"exact": Faces.EXACT, "triangles": Faces.TRIANGLES}
+_INTEGRATIONS = {"samples": Integration.SAMPLES, "preintegrated": Integration.PREINTEGRATED}
 
 
 @dataclass(frozen=True)
@@ -160,6 +163,7 @@ def render_settings(
     samples_per_cell: int = 2,
     mapping: MappingName = "linear",
     faces: FacesName = "exact",
+    integration: IntegrationName = "samples",
     quality: Literal["reference"] | None = None,
     threads: int = 0,
     background: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
@@ -179,12 +183,14 @@ def render_settings(
         samples_per_cell = REFERENCE_SAMPLES
         mapping = "exact"
         faces = "exact"
+        integration = "samples"
     s = RenderSettings()
     s.level_opacity = _weights(level_opacity, "level_opacity")
     s.level_saturation = _weights(level_saturation, "level_saturation")
     s.order = _choice(_ORDERS, order, "order")
     s.mapping = _choice(_MAPPINGS, mapping, "mapping")
     s.faces = _choice(_FACES, faces, "faces")
+    s.integration = _choice(_INTEGRATIONS, integration, "integration")
     s.samples_per_cell = int(samples_per_cell)
     s.threads = int(threads)
     s.tile_size = int(tile_size)
@@ -216,6 +222,7 @@ def render(
     samples_per_cell: int = 2,
     mapping: MappingName = "linear",
     faces: FacesName = "exact",
+    integration: IntegrationName = "samples",
     quality: Literal["reference"] | None = None,
     threads: int = 0,
     control: RenderControl | None = None,
@@ -243,8 +250,13 @@ def render(
     slivers between patch and triangles; bench/TRADEOFF.md has the cost and error of
     both). With "triangles", check_watertight also reports the pixels whose rays meet
     those slivers at the mesh's outer boundary (there the split leaves gaps or overhangs).
-    quality="reference" means samples_per_cell=REFERENCE_SAMPLES, mapping="exact" and
-    faces="exact".
+    integration: "samples" (default) integrates each cell crossing with samples_per_cell
+    midpoint Riemann-sum samples (the paper); "preintegrated" cuts it into
+    samples_per_cell pieces, takes the value as linear along each and integrates the
+    transfer function over it from tabulated integrals (Engel et al. 2001: one lookup per
+    piece; its cost and error against the samples are in bench/TRADEOFF.md).
+    quality="reference" means samples_per_cell=REFERENCE_SAMPLES, mapping="exact",
+    faces="exact" and integration="samples".
     threads=0 uses every core. background: premultiplied RGBA behind the volume.
     progressive=False computes only the last (complete) pass.
     check_watertight=True also projects the cells that are transparent under ``tf`` and
@@ -282,6 +294,7 @@ def render(
         samples_per_cell=samples_per_cell,
         mapping=mapping,
         faces=faces,
+        integration=integration,
         quality=quality,
         threads=threads,
         background=background,

@@ -74,6 +74,9 @@ void bind_render(py::module_& m) {
     py::enum_<Faces>(m, "Faces", "How rays meet the faces of stitch and border cells.")
         .value("TRIANGLES", Faces::Triangles)
         .value("EXACT", Faces::Exact);
+    py::enum_<Integration>(m, "Integration", "How a cell crossing is integrated.")
+        .value("SAMPLES", Integration::Samples)
+        .value("PREINTEGRATED", Integration::Preintegrated);
 
     py::class_<RenderSettings>(m, "RenderSettings",
                                "Everything a render is configured with; see amrstitch.render().")
@@ -104,6 +107,7 @@ void bind_render(py::module_& m) {
         .def_readwrite("samples_per_cell", &RenderSettings::samples_per_cell)
         .def_readwrite("mapping", &RenderSettings::mapping)
         .def_readwrite("faces", &RenderSettings::faces)
+        .def_readwrite("integration", &RenderSettings::integration)
         .def_readwrite("threads", &RenderSettings::threads)
         .def_readwrite("tile_size", &RenderSettings::tile_size)
         .def_readwrite("background", &RenderSettings::background)

@@ -6,7 +6,38 @@
 namespace amrstitch {
 namespace {
 
-inline double clamp01(double x) { return x < 0 ? 0 : (x > 1 ? 1 : x); }
+// integrate_cell with pre-integrated pieces: values at the piece ends, the crossing's
+// own ends at the hit's cube parameters.
+void integrate_cell_pieces(const Ray& r, const CellHit& hit, const Vec3* position,
+                           const double* value, const Shading& sh, Accum& acc) {
+    const int n = sh.samples;
+    const double ds = (hit.t1 - hit.t0) / n;
+    auto table_position = [&](const Vec3& s) {
+        return sh.pre->position(*sh.tf, trilinear(value, s[0], s[1], s[2]));
+    };
+    const Vec3 e0{clamp_unit(hit.s0[0]), clamp_unit(hit.s0[1]), clamp_unit(hit.s0[2])};
+    const Vec3 e1{clamp_unit(hit.s1[0]), clamp_unit(hit.s1[1]), clamp_unit(hit.s1[2])};
+    double a = hit.t0, fa = table_position(e0);
+    for (int i = 0; i < n; ++i) {
+        double b = hit.t1, fb;
+        if (i + 1 == n) {
+            fb = table_position(e1);
+        } else {
+            b = hit.t0 + (i + 1) * ds;
+            const double f = static_cast<double>(i + 1) / n;
+            Vec3 s{e0[0] + f * (e1[0] - e0[0]), e0[1] + f * (e1[1] - e0[1]),
+                   e0[2] + f * (e1[2] - e0[2])};
+            if (sh.mapping == Mapping::Exact) {
+                const Vec3 x{r.o[0] + b * r.d[0], r.o[1] + b * r.d[1], r.o[2] + b * r.d[2]};
+                s = invert_cell_map(position, x, s);
+            }
+            fb = table_position(s);
+        }
+        range_piece(r, a, b, fa, fb, sh, acc);
+        a = b;
+        fa = fb;
+    }
+}
 
 }  // namespace
 
@@ -47,10 +78,10 @@ Vec3 invert_cell_map(const Vec3* p, const Vec3& x, Vec3 s) {
         const double d2 = (rx * c02 + ry * (J[0][1] * J[2][0] - J[0][0] * J[2][1]) +
                            rz * (J[0][0] * J[1][1] - J[0][1] * J[1][0])) *
                           inv;
-        s = {clamp01(u + d0), clamp01(v + d1), clamp01(w + d2)};
+        s = {clamp_unit(u + d0), clamp_unit(v + d1), clamp_unit(w + d2)};
         if (std::fabs(d0) + std::fabs(d1) + std::fabs(d2) < 1e-13) break;
     }
-    // Also false for NaN (clamp01 passes NaN through): a NaN position or guess.
+    // Also false for NaN (clamp_unit passes NaN through): a NaN position or guess.
     AMRSTITCH_DCHECK(s[0] >= 0 && s[0] <= 1 && s[1] >= 0 && s[1] <= 1 && s[2] >= 0 && s[2] <= 1);
     return s;
 }
@@ -61,6 +92,7 @@ void integrate_cell(const Ray& r, const CellHit& hit, const Vec3* position, cons
     AMRSTITCH_DCHECK(n >= 1);
     const double ds = (hit.t1 - hit.t0) / n;
     if (!(ds > 0)) return;
+    if (sh.pre) return integrate_cell_pieces(r, hit, position, value, sh, acc);
     const bool cut = crosses_range(r, hit.t0, hit.t1);
     double c[4];
     for (int i = 0; i < n; ++i) {
@@ -74,7 +106,7 @@ void integrate_cell(const Ray& r, const CellHit& hit, const Vec3* position, cons
             const Vec3 x{r.o[0] + t * r.d[0], r.o[1] + t * r.d[1], r.o[2] + t * r.d[2]};
             s = invert_cell_map(position, x, s);
         } else {
-            for (double& q : s) q = clamp01(q);
+            for (double& q : s) q = clamp_unit(q);
         }
         sh.shade(trilinear(value, s[0], s[1], s[2]), c);
         acc.sample(c, len * sh.inv_unit);

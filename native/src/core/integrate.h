@@ -3,10 +3,12 @@
 // the cell's cube parameters, then the transfer function and the level transform.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
 #include "core/check.h"
+#include "core/preintegration.h"
 #include "core/ray_cell.h"
 #include "core/segment.h"
 #include "core/transfer_function.h"
@@ -26,6 +28,9 @@ struct Shading {
     int samples = 2;
     Mapping mapping = Mapping::Linear;
     double inv_unit = 1.0;  // 1 / tf->unit(): ds in units of the opacity's slab
+    // Set: each crossing is `samples` pre-integrated pieces (preintegration.h) instead of
+    // `samples` Riemann-sum samples.
+    const PreintegratedTable* pre = nullptr;
 
     // Every sample of a cell with these 8 corner values is transparent: a NaN corner
     // makes every interpolated value NaN ("no data"), a level opacity weight of 0 or a
@@ -71,6 +76,23 @@ inline double slab_in_range(const Ray& r, double ta, double tb, double ds, int i
 // Does [ta, tb] pass a limit of the ray's range (some slab is cut or dropped)?
 inline bool crosses_range(const Ray& r, double ta, double tb) { return ta < r.cut0 || tb > r.cut1; }
 
+// One pre-integrated piece [a, b] whose table position runs from fa to fb, clipped to
+// the ray's range (the position is linear in t along the piece, so the clipped ends'
+// positions follow from it).
+inline void range_piece(const Ray& r, double a, double b, double fa, double fb, const Shading& sh,
+                        Accum& acc) {
+    if (a < r.cut0 || b > r.cut1) {
+        const double lo = std::max(a, r.cut0), hi = std::min(b, r.cut1);
+        if (!(hi > lo)) return;
+        const double slope = (fb - fa) / (b - a);
+        sh.pre->piece(fa + (lo - a) * slope, fa + (hi - a) * slope, (hi - lo) * sh.inv_unit, acc);
+        return;
+    }
+    sh.pre->piece(fa, fb, (b - a) * sh.inv_unit, acc);
+}
+
+inline double clamp_unit(double x) { return x < 0 ? 0 : (x > 1 ? 1 : x); }
+
 // Debug checks: cube parameter u of axis k at ray parameter t lies in [0, 1] up to the
 // rounding of the coordinates it came from.
 inline bool param_in_cube(const Ray& r, double t, const Vec3& lo, const Vec3& inv, int k,
@@ -89,6 +111,25 @@ inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, co
     AMRSTITCH_DCHECK(n >= 1);
     const double ds = (tb - ta) / n;
     if (!(ds > 0)) return;
+    if (sh.pre) {
+        // Piece ends on the crossing; their parameters clamped, since the crossing's own
+        // ends may lie outside the cube by rounding.
+        auto position = [&](double t) {
+            const double u0 = clamp_unit((r.o[0] + t * r.d[0] - lo[0]) * inv[0]);
+            const double u1 = clamp_unit((r.o[1] + t * r.d[1] - lo[1]) * inv[1]);
+            const double u2 = clamp_unit((r.o[2] + t * r.d[2] - lo[2]) * inv[2]);
+            return sh.pre->position(*sh.tf, trilinear(v, u0, u1, u2));
+        };
+        double a = ta, fa = position(ta);
+        for (int i = 0; i < n; ++i) {
+            const double b = i + 1 == n ? tb : ta + (i + 1) * ds;
+            const double fb = position(b);
+            range_piece(r, a, b, fa, fb, sh, acc);
+            a = b;
+            fa = fb;
+        }
+        return;
+    }
     const bool cut = crosses_range(r, ta, tb);
     double c[4];
     for (int i = 0; i < n; ++i) {

@@ -36,12 +36,17 @@ struct RayRange {
     bool any() const { return has_box || !near.empty() || !far.empty(); }
 };
 
+// How a cell crossing is integrated: samples_per_cell midpoint Riemann-sum samples (the
+// paper, the default), or samples_per_cell pre-integrated pieces (preintegration.h).
+enum class Integration : uint8_t { Samples = 0, Preintegrated = 1 };
+
 struct RenderSettings {
     std::vector<LevelStyle> levels;  // per level; missing levels use weights 1
     PassOrder order = PassOrder::TopDown;
     int samples_per_cell = 2;
     Mapping mapping = Mapping::Linear;
     Faces faces = Faces::Exact;
+    Integration integration = Integration::Samples;
     int threads = 0;                               // 0: all hardware threads
     int tile_size = 32;                            // pixels per tile side
     std::array<double, 4> background{0, 0, 0, 0};  // premultiplied RGBA behind the volume

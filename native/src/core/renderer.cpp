@@ -110,6 +110,16 @@ Renderer::Renderer(const Mesh& mesh, const Camera& camera, const TransferFunctio
         cell_pixels_ = amrstitch::level_cell_pixels(mesh_.hierarchy(), camera_, finest_);
         finest_ = std::min(finest_, finest_level_for_view(cell_pixels_, settings_.min_cell_pixels));
     }
+    if (settings_.integration == Integration::Preintegrated) {
+        for (int l = 0; l <= finest_; ++l)
+            preintegrated_.emplace_back(tf_, shading_for(tf_, settings_, l).style);
+    }
+}
+
+Shading Renderer::shading(int level) const {
+    Shading sh = shading_for(tf_, settings_, level);
+    if (!preintegrated_.empty()) sh.pre = &preintegrated_[static_cast<size_t>(level)];
+    return sh;
 }
 
 std::vector<int> Renderer::pass_levels(int pass) const {
@@ -236,7 +246,7 @@ PassResult Renderer::render_pass(int pass, RenderControl* control) const {
             for (uint64_t b = bins.start[t]; b < bins.start[t + 1]; ++b) {
                 const uint32_t k = bins.items[b];
                 if (from_store && map.status[k] == ItemReuse::Kept) continue;
-                wk.emitter.emit(k, shading_for(tf_, settings_, plan.items[k].level), tile, wk.sink);
+                wk.emitter.emit(k, shading(plan.items[k].level), tile, wk.sink);
             }
             const size_t npix = tile.rays.size();
             if (from_store) {

@@ -28,6 +28,7 @@
 #include "core/integrate.h"
 #include "core/mesh.h"
 #include "core/pass_reuse.h"
+#include "core/preintegration.h"
 #include "core/render_settings.h"
 #include "core/segment_emit.h"
 #include "core/tile_bins.h"
@@ -95,6 +96,8 @@ class Renderer {
     PassResult render_pass(int pass, RenderControl* control) const;
 
   private:
+    // The shading of one level's cells (with its pre-integrated table, when asked for).
+    Shading shading(int level) const;
     // Rays of the tile's pixels with their ray ranges.
     void tile_rays(size_t t, const TileGrid& grid, TileRays& out) const;
 
@@ -108,6 +111,7 @@ class Renderer {
     RenderSettings settings_;
     int finest_ = 0;
     std::vector<double> cell_pixels_;
+    std::vector<PreintegratedTable> preintegrated_;  // per level 0..finest_, when asked for
 };
 
 }  // namespace amrstitch

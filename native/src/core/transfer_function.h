@@ -49,7 +49,11 @@ class TransferFunction {
             out[0] = out[1] = out[2] = out[3] = 0.0;
             return;
         }
-        const double f = position(value);
+        lookup_position(position(value), out);
+    }
+
+    // The same at table position f in [0, K-1] (K entries).
+    inline void lookup_position(double f, double out[4]) const {
         const size_t i = static_cast<size_t>(f);
         const auto& a = table_[i];
         if (i + 1 >= table_.size()) {
@@ -88,12 +92,19 @@ class TransferFunction {
         }
     }
 
+    // Table position of a (non-NaN) value, not clamped to [0, K-1]: linear in the value
+    // (in log10 of it on a log scale, where values <= 0 give -inf).
+    inline double unclamped_position(double value) const {
+        double x = value;
+        if (log_) x = value > 0 ? std::log10(value) : -INFINITY;
+        return (x * prescale_ - x0_) * scale_;
+    }
+    double last_position() const { return last_; }
+
   private:
     // Table position in [0, K-1] of a (non-NaN) value.
     inline double position(double value) const {
-        double x = value;
-        if (log_) x = value > 0 ? std::log10(value) : -INFINITY;
-        double f = (x * prescale_ - x0_) * scale_;
+        double f = unclamped_position(value);
         if (!(f > 0)) f = 0;  // also catches -inf
         if (f > last_) f = last_;
         return f;
