@@ -66,7 +66,7 @@ def test_blender_cli_command_renders_data_and_blend(tmp_path):
     pre = images(tmp_path / "pre")["fort_q0000.exr"]
     samples = images(tmp_path / "blend")["fort_q0000.exr"]
     assert pre.shape == samples.shape and np.isfinite(pre).all()
-    assert 1e-4 < np.abs(pre - samples).max() < 0.1
+    assert 1e-6 < np.abs(pre - samples).max() < 0.01  # 4 pieces against 4 samples: close
     ok, cracked, off, empty = r["reports"]
     assert ok[0] == "INFO" and "0, 0, 0" in ok[1]
     assert cracked[0] == "WARNING" and "0, 2, 0" in cracked[1]

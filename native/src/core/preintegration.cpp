@@ -32,13 +32,19 @@ PreintegratedTable::PreintegratedTable(const TransferFunction& tf, const LevelSt
         for (int j = 0; j <= last_; ++j)
             g_[static_cast<size_t>(j)] = integrand(tf, style, j * step_);
         if (2 * last_ > kMaxNodes) break;
+        // Relative to the value, with a floor of kFloor of the channel's largest value
+        // (where alpha rises from 0 like a power, a relative error does not shrink).
+        std::array<double, 4> floor{0, 0, 0, 0};
+        for (const auto& v : g_) {
+            for (int k = 0; k < 4; ++k) floor[k] = std::max(floor[k], kFloor * std::fabs(v[k]));
+        }
         double worst = 0;
         for (int j = 0; j < last_ && worst <= kTolerance; ++j) {
             const std::array<double, 4> exact = integrand(tf, style, (j + 0.5) * step_);
             const auto &a = g_[static_cast<size_t>(j)], &b = g_[static_cast<size_t>(j) + 1];
             for (int k = 0; k < 4; ++k) {
                 const double err = std::fabs(0.5 * (a[k] + b[k]) - exact[k]);
-                worst = std::max(worst, err / (std::fabs(exact[k]) + 1e-12));
+                worst = std::max(worst, err / (std::fabs(exact[k]) + floor[k] + 1e-300));
             }
         }
         if (worst <= kTolerance) break;

@@ -16,7 +16,8 @@
 // tau and k are tabulated at nodes (the table's own alpha and colour, then the level
 // transform) and taken as linear between them, so the means are exact integrals of that
 // piecewise-linear model; the nodes per table interval are doubled until that model is
-// within kTolerance (relative) of tau and k between nodes. Outside [0, K-1] the table
+// within kTolerance of tau and k between nodes, relative to the value or kFloor of the
+// channel's largest value, whichever is larger. Outside [0, K-1] the table
 // clamps, so tau and k are constant there. An alpha of 1 (an opaque unit slab) is
 // taken as 1 - 2^-52 (tau = 36 per unit), so very thin pieces of it are not opaque.
 #pragma once
@@ -33,6 +34,7 @@ namespace amrstitch {
 class PreintegratedTable {
   public:
     static constexpr double kTolerance = 1e-5;
+    static constexpr double kFloor = 1e-2;
     static constexpr int kMaxNodes = 1 << 14;  // at most (1 MB of tables per level)
 
     PreintegratedTable() = default;
@@ -54,7 +56,7 @@ class PreintegratedTable {
         mean(fa, fb, m);
         if (!(m[0] > 0)) return;
         const double D = len * m[0];
-        const double o = -std::expm1(-D);
+        const double o = opacity_of(-D);
         const double w = acc.T * o / m[0];
         acc.E[0] += w * m[1];
         acc.E[1] += w * m[2];

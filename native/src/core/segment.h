@@ -26,6 +26,23 @@ struct Segment {
     double key() const { return t0 < t1 ? t0 : t1; }
 };
 
+// 1 - exp(x) for an optical depth -x >= 0 (so o in [0, 1]), by a short series where x is
+// small (same values as -expm1(x) to 1e-15 relative, half the cost), exp elsewhere.
+inline double opacity_of(double x) {
+    if (x > -0.0625) {
+        // -expm1(x) = -x (1 + x/2! + ... + x^8/9!): truncation below 1e-15 relative
+        // for |x| < 1/16. Estrin's scheme keeps the dependency chain short.
+        const double x2 = x * x, x4 = x2 * x2;
+        const double p01 = 1.0 + x * (1.0 / 2);
+        const double p23 = 1.0 / 6 + x * (1.0 / 24);
+        const double p45 = 1.0 / 120 + x * (1.0 / 720);
+        const double p67 = 1.0 / 5040 + x * (1.0 / 40320);
+        const double p8 = 1.0 / 362880;
+        return -x * ((p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * p8));
+    }
+    return 1.0 - std::exp(x);
+}
+
 // Front-to-back accumulation; also the merge of adjacent segments:
 // T = T1 * T2 (equation 3), E = E1 + T1 * E2 (equation 4), S1 nearer the eye.
 struct Accum {
@@ -50,20 +67,7 @@ struct Accum {
             // error below 1e-13), plain log / exp elsewhere: same values, half the cost.
             const double lg =
                 a < 1e-3 ? -a * (1.0 + a * (0.5 + a * (1.0 / 3 + a * 0.25))) : std::log(1.0 - a);
-            const double x = ds * lg;
-            if (x > -0.0625) {
-                // -expm1(x) = -x (1 + x/2! + ... + x^8/9!): truncation below 1e-15 relative
-                // for |x| < 1/16. Estrin's scheme keeps the dependency chain short.
-                const double x2 = x * x, x4 = x2 * x2;
-                const double p01 = 1.0 + x * (1.0 / 2);
-                const double p23 = 1.0 / 6 + x * (1.0 / 24);
-                const double p45 = 1.0 / 120 + x * (1.0 / 720);
-                const double p67 = 1.0 / 5040 + x * (1.0 / 40320);
-                const double p8 = 1.0 / 362880;
-                o = -x * ((p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * p8));
-            } else {
-                o = 1.0 - std::exp(x);
-            }
+            o = opacity_of(ds * lg);
         }
         const double w = T * o;
         E[0] += w * c[0];
