@@ -60,7 +60,7 @@ PreintegratedTable::PreintegratedTable(const TransferFunction& tf, const LevelSt
 
 int PreintegratedTable::cell(double f) const {
     const double x = f * substeps_;  // in nodes (exact: a power of two)
-    if (x < 0) return -1;
+    if (!(x >= 0)) return -1;        // also NaN, which no shaded cell gives
     if (x >= last_) return last_;
     return std::min(last_ - 1, static_cast<int>(x));
 }

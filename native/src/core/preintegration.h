@@ -10,8 +10,9 @@
 //   emission      E = (1 - exp(-D)) * mean(k) / mean(tau),
 // means taken over [fa, fb]. D is exact for that linear model; E ignores where in the
 // piece the colour sits (the colour's extinction-weighted mean, attenuated as a whole),
-// which is exact for a constant colour and converges as the pieces shrink, like the
-// Riemann sum's error (bench/TRADEOFF.md measures both against the same references).
+// which is exact for a constant colour and converges as the pieces shrink (first order
+// where an opacity band is narrower than a piece, whose depth then rests on the value's
+// slope across the piece; bench/TRADEOFF.md measures both against the same references).
 //
 // tau and k are tabulated at nodes (the table's own alpha and colour, then the level
 // transform) and taken as linear between them, so the means are exact integrals of that
@@ -86,7 +87,7 @@ class PreintegratedTable {
     int substeps_ = 1;  // nodes per table interval (a power of two)
     double step_ = 1;   // 1 / substeps_
     int last_ = 0;      // index of the last node: (K - 1) * substeps_
-    // Per node j (position j / kSubsteps): the integrand g = (tau, k) and its integral
+    // Per node j (position j * step_): the integrand g = (tau, k) and its integral
     // from position 0 (trapezoids: exact for g linear between nodes).
     std::vector<std::array<double, 4>> g_, cum_;
 };
