@@ -4,6 +4,8 @@ speed, and on a LocalCluster of two worker processes (compositing tree on the wo
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -56,6 +58,7 @@ def whole_image(h: amrstitch.Hierarchy, cam: CameraSpec, s: RenderSettings) -> n
         transfer_function(s, p.domain),
         samples_per_cell=s.samples_per_cell,
         mapping=s.mapping,
+        integration=s.integration,
     ).image
 
 
@@ -101,6 +104,22 @@ def test_one_brick_with_the_domain_clip_is_the_whole_image():
     cam, s = camera_for(h, "oblique"), settings_for(h)
     img, _ = render_bricked(h, cam, s, bricks=1, workers=0)
     np.testing.assert_array_equal(img, whole_image(h, cam, s))
+
+
+def test_preintegrated_bricks_compose_to_the_whole_image():
+    """Pre-integrated pieces cut at the bricks' clip planes: their optical depths add up
+    exactly, so alpha matches to float32 rounding; the colour of a cut piece is placed by
+    the model's extinction-weighted mean, so colour differs by that model's error."""
+    h = case("mixed_2_4", field=lambda x, y, z: smooth_field(x, y, z) + 1.5)
+    cam = camera_for(h, "oblique")
+    s = dataclasses.replace(settings_for(h), integration="preintegrated")
+    ref = whole_image(h, cam, s)
+    samples = whole_image(h, cam, settings_for(h))
+    assert np.abs(ref - samples).max() > 1e-4  # the knob reached the renderer
+    for n in (2, 5):
+        img, _ = render_bricked(h, cam, s, bricks=n, workers=0)
+        assert np.abs(img[..., 3] - ref[..., 3]).max() <= 1e-6, n
+        assert np.abs(img - ref).max() <= 1e-3, n  # measured 4.8e-4
 
 
 def test_wrong_view_order_is_caught():

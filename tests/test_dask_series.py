@@ -89,6 +89,25 @@ def test_frames_equal_serial_and_render_command(tmp_path, client):
     assert not np.array_equal(images[0], images[2])  # the orbit and the data moved
 
 
+def test_integration_option_reaches_every_step(tmp_path):
+    # render-series --integration preintegrated writes the render command's image of the
+    # same step, camera and option, which is not the Riemann-sum image.
+    steps = series(tmp_path, 1)
+    common = ["--size", *map(str, SIZE), "--range", "1.0", "3.5", "--samples-per-cell", "2"]
+    common += ["--eye", "3", "-4", "2.5", "--target", "0.5", "0.5", "0.5"]
+    images = {}
+    for integration in ("samples", "preintegrated"):
+        out = tmp_path / f"series_{integration}"
+        argv = ["render-series", steps[0], "--out", str(out), "--workers", "0"]
+        assert main([*argv, *common, "--integration", integration]) == 0
+        images[integration] = read_exr(out / "step0000_npz.exr")
+    cli = tmp_path / "cli"
+    argv = ["render", steps[0], "--out", str(cli), *common, "--integration", "preintegrated"]
+    assert main(argv) == 0
+    np.testing.assert_array_equal(read_exr(cli / "step0000_npz.exr"), images["preintegrated"])
+    assert np.abs(images["preintegrated"] - images["samples"]).max() > 1e-5
+
+
 def test_camera_json_list_keyframes_and_errors(tmp_path, client):
     steps = series(tmp_path, 2)
     eyes = [[4.0, -3.0, 2.5], [-3.0, -4.0, 2.0]]

@@ -156,6 +156,7 @@ def render_brick(
         level_saturation=level_weights(settings.saturation, n),
         samples_per_cell=settings.samples_per_cell,
         mapping=settings.mapping,
+        integration=settings.integration,
         threads=settings.threads,
         clip=plan_.clip_box(index),
     )

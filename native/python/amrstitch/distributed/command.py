@@ -93,6 +93,7 @@ def series_command(args: argparse.Namespace) -> int:
             saturation=tuple(args.saturation or ()),
             samples_per_cell=args.samples_per_cell,
             mapping=args.mapping,
+            integration=args.integration,
             min_cell_pixels=args.min_cell_pixels,
             threads=args.threads,
         )

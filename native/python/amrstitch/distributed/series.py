@@ -92,6 +92,7 @@ def render_step(
         level_saturation=level_weights(settings.saturation, n),
         samples_per_cell=settings.samples_per_cell,
         mapping=settings.mapping,
+        integration=settings.integration,
         min_cell_pixels=settings.min_cell_pixels,
         threads=settings.threads,
     )

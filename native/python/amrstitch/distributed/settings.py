@@ -56,6 +56,7 @@ class RenderSettings:
     saturation: tuple[float, ...] = ()
     samples_per_cell: int = 4
     mapping: str = "exact"
+    integration: str = "samples"  # or "preintegrated" (render()'s integration)
     # Per-view level choice (render()'s min_cell_pixels); whole steps only, not bricks.
     min_cell_pixels: float = 0.0
     threads: int = 0  # native threads per task; 0 = every core of the worker's machine
