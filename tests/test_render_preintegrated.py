@@ -76,7 +76,7 @@ def test_scales_weights_and_passes_match_oracle(v):
 def test_error_falls_with_the_pieces():
     v = View("mixed_2_4")
     errors = [_diff(dataclasses.replace(v, samples=n)) for n in (1, 4, 16)]
-    # Second order: 16x fewer error per 4x more pieces, at least 6x measured loosely.
+    # Second order: 16x less error per 4x more pieces; asserted loosely, at 6x.
     assert errors[0] > 6 * errors[1] > 36 * errors[2], errors
 
 
