@@ -11,32 +11,24 @@ namespace {
 void integrate_cell_pieces(const Ray& r, const CellHit& hit, const Vec3* position,
                            const double* value, const Shading& sh, Accum& acc) {
     const int n = sh.samples;
-    const double ds = (hit.t1 - hit.t0) / n;
     auto table_position = [&](const Vec3& s) {
         return sh.pre->position(*sh.tf, trilinear(value, s[0], s[1], s[2]));
     };
     const Vec3 e0{clamp_unit(hit.s0[0]), clamp_unit(hit.s0[1]), clamp_unit(hit.s0[2])};
     const Vec3 e1{clamp_unit(hit.s1[0]), clamp_unit(hit.s1[1]), clamp_unit(hit.s1[2])};
-    double a = hit.t0, fa = table_position(e0);
-    for (int i = 0; i < n; ++i) {
-        double b = hit.t1, fb;
-        if (i + 1 == n) {
-            fb = table_position(e1);
-        } else {
-            b = hit.t0 + (i + 1) * ds;
-            const double f = static_cast<double>(i + 1) / n;
-            Vec3 s{e0[0] + f * (e1[0] - e0[0]), e0[1] + f * (e1[1] - e0[1]),
-                   e0[2] + f * (e1[2] - e0[2])};
-            if (sh.mapping == Mapping::Exact) {
-                const Vec3 x{r.o[0] + b * r.d[0], r.o[1] + b * r.d[1], r.o[2] + b * r.d[2]};
-                s = invert_cell_map(position, x, s);
-            }
-            fb = table_position(s);
+    auto end_position = [&](int i, double t) {
+        if (i == 0) return table_position(e0);
+        if (i == n) return table_position(e1);
+        const double f = static_cast<double>(i) / n;
+        Vec3 s{e0[0] + f * (e1[0] - e0[0]), e0[1] + f * (e1[1] - e0[1]),
+               e0[2] + f * (e1[2] - e0[2])};
+        if (sh.mapping == Mapping::Exact) {
+            const Vec3 x{r.o[0] + t * r.d[0], r.o[1] + t * r.d[1], r.o[2] + t * r.d[2]};
+            s = invert_cell_map(position, x, s);
         }
-        range_piece(r, a, b, fa, fb, sh, acc);
-        a = b;
-        fa = fb;
-    }
+        return table_position(s);
+    };
+    integrate_pieces(r, hit.t0, hit.t1, (hit.t1 - hit.t0) / n, sh, end_position, acc);
 }
 
 }  // namespace

@@ -91,6 +91,23 @@ inline void range_piece(const Ray& r, double a, double b, double fa, double fb, 
     sh.pre->piece(fa, fb, (b - a) * sh.inv_unit, acc);
 }
 
+// The samples_per_cell pre-integrated pieces of [ta, tb], each ds long (the last one
+// ends at tb exactly); position(i, t) is the table position at piece end i (0..n), which
+// lies at ray parameter t.
+template <typename Position>
+inline void integrate_pieces(const Ray& r, double ta, double tb, double ds, const Shading& sh,
+                             Position position, Accum& acc) {
+    const int n = sh.samples;
+    double a = ta, fa = position(0, ta);
+    for (int i = 0; i < n; ++i) {
+        const double b = i + 1 == n ? tb : ta + (i + 1) * ds;
+        const double fb = position(i + 1, b);
+        range_piece(r, a, b, fa, fb, sh, acc);
+        a = b;
+        fa = fb;
+    }
+}
+
 inline double clamp_unit(double x) { return x < 0 ? 0 : (x > 1 ? 1 : x); }
 
 // Debug checks: cube parameter u of axis k at ray parameter t lies in [0, 1] up to the
@@ -114,20 +131,13 @@ inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, co
     if (sh.pre) {
         // Piece ends on the crossing; their parameters clamped, since the crossing's own
         // ends may lie outside the cube by rounding.
-        auto position = [&](double t) {
+        auto position = [&](int, double t) {
             const double u0 = clamp_unit((r.o[0] + t * r.d[0] - lo[0]) * inv[0]);
             const double u1 = clamp_unit((r.o[1] + t * r.d[1] - lo[1]) * inv[1]);
             const double u2 = clamp_unit((r.o[2] + t * r.d[2] - lo[2]) * inv[2]);
             return sh.pre->position(*sh.tf, trilinear(v, u0, u1, u2));
         };
-        double a = ta, fa = position(ta);
-        for (int i = 0; i < n; ++i) {
-            const double b = i + 1 == n ? tb : ta + (i + 1) * ds;
-            const double fb = position(b);
-            range_piece(r, a, b, fa, fb, sh, acc);
-            a = b;
-            fa = fb;
-        }
+        integrate_pieces(r, ta, tb, ds, sh, position, acc);
         return;
     }
     const bool cut = crosses_range(r, ta, tb);

@@ -14,7 +14,7 @@ std::array<double, 4> PreintegratedTable::integrand(const TransferFunction& tf,
                                                     const LevelStyle& style, double f) {
     double c[4];
     tf.lookup_position(f, c);
-    if (style.opacity != 1.0 || style.saturation != 1.0) TransferFunction::apply_level(style, c);
+    TransferFunction::apply_level(style, c);  // changes nothing at weights of 1
     const double tau = -std::log1p(-std::min(c[3], kMaxAlpha));
     return {tau, tau * c[0], tau * c[1], tau * c[2]};
 }

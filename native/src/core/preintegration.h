@@ -71,7 +71,6 @@ class PreintegratedTable {
 
     // tau and k at table position f (the piecewise-linear model, constant beyond the ends).
     std::array<double, 4> at(double f) const;
-    int substeps() const { return substeps_; }
 
   private:
     // Cell of position f: j between nodes j and j + 1, or -1 and last_ for the constant

@@ -99,7 +99,6 @@ class TransferFunction {
         if (log_) x = value > 0 ? std::log10(value) : -INFINITY;
         return (x * prescale_ - x0_) * scale_;
     }
-    double last_position() const { return last_; }
 
   private:
     // Table position in [0, K-1] of a (non-NaN) value.
