@@ -46,18 +46,28 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 SPC = (1, 2, 4, 8, 16, 32)
 DEFAULT = dict(samples_per_cell=2, mapping="linear", integration="samples", tile_size=32)
-FIELDS = [
-    "case",
-    "knob",
-    "label",
-    "renderer",
-    "size",
+# The knobs of a setting, as its CSV columns.
+SETTING_KEYS = (
     "samples_per_cell",
     "mapping",
     "integration",
     "max_level",
     "tile_size",
     "yt_num_samples",
+)
+# Quadrature knobs swept over SPC: curve name, settings beside samples_per_cell.
+QUADRATURE = (
+    ("samples_per_cell (linear)", dict(mapping="linear")),
+    ("samples_per_cell (exact)", dict(mapping="exact")),
+    ("pieces per cell (preintegrated, exact)", dict(mapping="exact", integration="preintegrated")),
+)
+FIELDS = [
+    "case",
+    "knob",
+    "label",
+    "renderer",
+    "size",
+    *SETTING_KEYS,
     "threads",
     "runs",
     "median_s",
@@ -82,29 +92,12 @@ def ours(mesh, view, tf, threads, **kw):
 
 def settings_for(h, mesh, plotfile, view, tf, threads, sizes, quick, yt_samples):
     s = []
-    for mapping in ("linear", "exact"):
+    for knob, extra in QUADRATURE:
         for spc in SPC:
-            kw = dict(DEFAULT, samples_per_cell=spc, mapping=mapping)
+            kw = dict(DEFAULT, samples_per_cell=spc, **extra)
             s.append(
-                Setting(
-                    f"samples_per_cell ({mapping})",
-                    f"{spc}",
-                    ours(mesh, view, tf, threads, **kw),
-                    view.width_px,
-                    **kw,
-                )
+                Setting(knob, f"{spc}", ours(mesh, view, tf, threads, **kw), view.width_px, **kw)
             )
-    for spc in SPC:
-        kw = dict(DEFAULT, samples_per_cell=spc, mapping="exact", integration="preintegrated")
-        s.append(
-            Setting(
-                "pieces per cell (preintegrated, exact)",
-                f"{spc}",
-                ours(mesh, view, tf, threads, **kw),
-                view.width_px,
-                **kw,
-            )
-        )
     for ts in (8, 16, 64, 128):
         kw = dict(DEFAULT, tile_size=ts)
         s.append(
@@ -227,19 +220,7 @@ def run_case(name, h, field, threads, runs, main_size, sizes, quick, tmp, yt_sam
             min_s=low[id(st)],
             renderer="yt" if st.knob.startswith("yt") else "amrstitch",
         )
-        row.update(
-            {
-                k: st.info.get(k, "")
-                for k in (
-                    "samples_per_cell",
-                    "mapping",
-                    "integration",
-                    "max_level",
-                    "tile_size",
-                    "yt_num_samples",
-                )
-            }
-        )
+        row.update({k: st.info.get(k, "") for k in SETTING_KEYS})
         row["rmse_ref"], row["max_ref"] = common.errors(st.image, refs[st.size])
         if field is not None:
             row["rmse_truth"], row["max_truth"] = common.errors(st.image, truths[st.size])

@@ -118,18 +118,10 @@ def test_orders_agree_and_reuse_is_bit_for_bit():
     top = _render(v, order="top-down")
     bottom = _render(v, order="bottom-up")
     assert np.array_equal(top.image, bottom.image)
-    passes = list(
-        amrstitch.render(
-            mesh(v.data), camera(v), view_transfer(v), integration="preintegrated",
-            samples_per_cell=2, image_dtype="float64",
-        )
-    )  # fmt: skip
-    fresh = list(
-        amrstitch.render(
-            mesh(v.data), camera(v), view_transfer(v), integration="preintegrated",
-            samples_per_cell=2, image_dtype="float64", reuse_memory_mb=0,
-        )
-    )  # fmt: skip
+    args = (mesh(v.data), camera(v), view_transfer(v))
+    kw = dict(integration="preintegrated", samples_per_cell=2, image_dtype="float64")
+    passes = list(amrstitch.render(*args, **kw))
+    fresh = list(amrstitch.render(*args, **kw, reuse_memory_mb=0))
     assert passes[-1].stats["reused_segments"] > 0
     for a, b in zip(passes, fresh, strict=True):
         assert np.array_equal(a.image, b.image)
