@@ -38,6 +38,7 @@ TESTS = [
     "tests/test_golden.py",
     "tests/test_render_levels.py",
     "tests/test_render_preintegrated.py",
+    "tests/test_render_float32.py",
 ]
 
 
@@ -112,6 +113,21 @@ MUTATIONS = [
         "hi = b;",
         "depth: a pre-integrated piece that a depth limit passes through is not cut",
     ),
+    # --- float32 value storage ---
+    Mutation(
+        "float32_box_offset_halved",
+        "hierarchy.cpp",
+        "v.f32 = values32_.data() + offset;",
+        "v.f32 = values32_.data() + offset / 2;",
+        "float32 storage: a box's values are looked up at half their offset",
+    ),
+    Mutation(
+        "float32_rounded_towards_zero",
+        "hierarchy.cpp",
+        "out32[at + i] = static_cast<float>(x);",
+        "out32[at + i] = std::nextafter(static_cast<float>(x), 0.0f);",
+        "float32 storage: values rounded towards zero instead of to nearest",
+    ),
     # --- the three bugs of issue 11 ---
     Mutation(
         "yz_swap",
@@ -181,8 +197,8 @@ MUTATIONS = [
     Mutation(
         "block_stride",
         "region_march.cpp",
-        "return make_march(h, b.level, b.cubes, blocks.data(b), b.cubes.lo, b.cubes.extent(0) + 1,",
-        "return make_march(h, b.level, b.cubes, blocks.data(b), b.cubes.lo, b.cubes.extent(0),",
+        "return make_march(h, b.level, b.cubes, values, b.cubes.lo, b.cubes.extent(0) + 1,",
+        "return make_march(h, b.level, b.cubes, values, b.cubes.lo, b.cubes.extent(0),",
         "off by one: a dual block's corner values read with the cube count as row stride",
     ),
     # --- segments and sampling ---

@@ -122,6 +122,31 @@ def test_preintegrated_bricks_compose_to_the_whole_image():
         assert np.abs(img - ref).max() <= 1e-3, n  # measured 4.8e-4
 
 
+def test_float32_bricks_compose_to_the_float32_whole_image(tmp_path):
+    """settings.dtype reaches every brick's reader (the plotfile region reader and the
+    crop of an in-memory hierarchy): the bricks compose to the whole float32 image. The
+    field varies by 1e-6 around 2, below float32's resolution at the range's scale, so
+    float64 bricks would show a visibly different image."""
+    from amrstitch.distributed.brick_reader import crop_hierarchy, load_region
+    from amrstitch.distributed.kdtree import Brick
+
+    h = case("mixed_2_4", field=lambda x, y, z: 2.0 + 1e-6 * smooth_field(x, y, z))
+    path = amrstitch.write_plotfile(h, tmp_path / "plt_tiny")
+    h32 = amrstitch.load(path, dtype="float32")
+    region = Brick((0, 0, 0), (7, 7, 7))
+    assert load_region(path, region, dtype="float32").dtype == "float32"
+    assert crop_hierarchy(h32, region).dtype == "float32"
+    cam = camera_for(h, "oblique")
+    s = settings_for(h)
+    ref64 = whole_image(h, cam, s)
+    s = dataclasses.replace(s, dtype="float32")
+    ref = whole_image(h32, cam, s)
+    assert np.abs(ref - ref64).max() > 1e-2
+    for source in (path, h32):
+        img, _ = render_bricked(source, cam, s, bricks=3, workers=0)
+        assert np.abs(img - ref).max() <= 1e-6
+
+
 def test_wrong_view_order_is_caught():
     """Compositing back to front instead would not match: the equality above can fail."""
     from amrstitch.distributed import bricks as mod

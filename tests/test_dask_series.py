@@ -108,6 +108,40 @@ def test_integration_option_reaches_every_step(tmp_path):
     assert np.abs(images["preintegrated"] - images["samples"]).max() > 1e-5
 
 
+def test_dtype_option_reaches_every_step(tmp_path):
+    # The field varies by 1e-6 around 2, below float32's resolution there (2.4e-7 per
+    # step) at the scale of the range: render-series --dtype float32 must show the
+    # float32-rounded values (the render command's image of a copy of the step whose
+    # values numpy rounded), visibly not the float64 ones.
+    boxes, ratios = case_boxes("touching")
+    h = build(boxes, ratios, field=lambda x, y, z: 2.0 + 1e-6 * smooth_field(x, y, z))
+    step = tmp_path / "step0000.npz"
+    amrstitch.save_npz(h, step)
+    rounded = tmp_path / "rounded" / "step0000.npz"
+    rounded.parent.mkdir()
+    items = [
+        (lev, tuple(lo), tuple(hi), h.data(lev, b).astype(np.float32).astype(np.float64))
+        for lev in range(h.num_levels)
+        for b, (lo, hi) in enumerate(h.boxes(lev))
+    ]
+    amrstitch.save_npz(amrstitch.Hierarchy.from_arrays(h.origin, h.dx(0), h.ratios, items,
+                                                       domain=h.domain(0)), rounded)  # fmt: skip
+    common = ["--size", *map(str, SIZE), "--range", "1.999999", "2.000001"]
+    common += ["--eye", "3", "-4", "2.5", "--target", "0.5", "0.5", "0.5"]
+    images = {}
+    for dtype in ("float64", "float32"):
+        out = tmp_path / f"series_{dtype}"
+        argv = ["render-series", str(step), "--out", str(out), "--workers", "0"]
+        assert main([*argv, *common, "--dtype", dtype]) == 0
+        images[dtype] = read_exr(out / "step0000_npz.exr")
+    cli = tmp_path / "cli"
+    assert main(["render", str(rounded), "--out", str(cli), *common]) == 0
+    np.testing.assert_array_equal(read_exr(cli / "step0000_npz.exr"), images["float32"])
+    assert main(["render", str(step), "--out", str(cli), *common, "--dtype", "float32"]) == 0
+    np.testing.assert_array_equal(read_exr(cli / "step0000_npz.exr"), images["float32"])
+    assert np.abs(images["float32"] - images["float64"]).max() > 1e-2
+
+
 def test_camera_json_list_keyframes_and_errors(tmp_path, client):
     steps = series(tmp_path, 2)
     eyes = [[4.0, -3.0, 2.5], [-3.0, -4.0, 2.0]]

@@ -68,8 +68,8 @@ TEST(Slab, MissingRayGivesAnEmptyInterval) {
 std::shared_ptr<Hierarchy> unit_lattice(int64_t n) {
     HierarchyBuilder b({0, 0, 0}, {1, 1, 1}, {}, IndexBox{{0, 0, 0}, {n - 1, n - 1, n - 1}},
                        HierarchyInfo{});
-    double* v = b.add_box_uninitialised(0, IndexBox{{0, 0, 0}, {n - 1, n - 1, n - 1}});
-    std::fill(v, v + n * n * n, 1.0);
+    const std::vector<double> v(static_cast<size_t>(n * n * n), 1.0);
+    b.add_box(0, IndexBox{{0, 0, 0}, {n - 1, n - 1, n - 1}}, v.data(), {1, n, n * n});
     return b.finish();
 }
 

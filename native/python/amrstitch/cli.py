@@ -148,6 +148,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--field", default=None, help="field to render (default: from the data)")
     r.add_argument("--max-level", type=int, default=None, help="finest level to load")
+    cli_options.add_storage_option(r)
     r.add_argument("--size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
     r.add_argument("--eye", type=float, nargs=3, help="camera position (default: framed)")
     r.add_argument("--target", type=float, nargs=3, help="look-at point (default: centre)")
@@ -179,22 +180,25 @@ def _domain(h: object) -> tuple[np.ndarray, np.ndarray]:
     return origin + lo * dx, origin + (hi + 1) * dx
 
 
-def load_default_field(path: str, field: str | None, max_level: int | None) -> object:
-    """The hierarchy of `field`, or of the default field (amrstitch.defaults)."""
+def load_default_field(
+    path: str, field: str | None, max_level: int | None, dtype: str = "float64"
+) -> object:
+    """The hierarchy of `field`, or of the default field (amrstitch.defaults), stored as
+    dtype."""
     import amrstitch
     from amrstitch.layout import read_layout
 
     if field is not None:
-        return amrstitch.load(path, field=field, max_level=max_level)
+        return amrstitch.load(path, field=field, max_level=max_level, dtype=dtype)
     lay = read_layout(path, max_level)
     loaded: dict[str, object] = {}
 
     def value_range(name: str) -> tuple[float, float]:
-        loaded[name] = amrstitch.load(path, field=name, max_level=max_level)
+        loaded[name] = amrstitch.load(path, field=name, max_level=max_level, dtype=dtype)
         return loaded[name].value_range
 
     name = defaults.choose_field(lay.fields, lay.field_ranges, value_range)
-    return loaded.get(name) or amrstitch.load(path, field=name, max_level=max_level)
+    return loaded.get(name) or amrstitch.load(path, field=name, max_level=max_level, dtype=dtype)
 
 
 def default_camera(lo: np.ndarray, hi: np.ndarray, args: argparse.Namespace) -> object:
@@ -229,7 +233,7 @@ def default_camera(lo: np.ndarray, hi: np.ndarray, args: argparse.Namespace) -> 
 def render_command(args: argparse.Namespace) -> int:
     import amrstitch
 
-    h = load_default_field(args.input, args.field, args.max_level)
+    h = load_default_field(args.input, args.field, args.max_level, args.dtype)
     lo, hi = _domain(h)
     cam = default_camera(lo, hi, args)
     height = args.size[1]

@@ -92,6 +92,17 @@ def add_overlay_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_storage_option(p: argparse.ArgumentParser) -> None:
+    """How the loaded values are stored (amrstitch.load's dtype)."""
+    p.add_argument(
+        "--dtype",
+        choices=("float64", "float32"),
+        default="float64",
+        help="value storage: float32 halves the values' memory and renders the "
+        "float32-rounded values exactly (bench/PRODUCTION.md)",
+    )
+
+
 def add_quality_options(
     p: argparse.ArgumentParser,
     *,

@@ -57,12 +57,61 @@ std::vector<int64_t> integer_ratios(const std::vector<double>& ratios, const std
     return out;
 }
 
+ValueStorage value_storage(const std::string& dtype, const std::string& source) {
+    if (dtype == "float64") return ValueStorage::Float64;
+    if (dtype == "float32") return ValueStorage::Float32;
+    throw HierarchyError(source + ": dtype '" + dtype +
+                         "' is not a value storage (give 'float64' or 'float32')");
+}
+
+bool is_float32(const py::handle& obj) {
+    return py::isinstance<py::array>(obj) &&
+           py::reinterpret_borrow<py::array>(obj).dtype().is(py::dtype::of<float>());
+}
+
+// Checks one box's array against the box and copies it into the builder as T values.
+template <typename T>
+void add_array(HierarchyBuilder& builder, int level, const IndexBox& box, const py::handle& obj,
+               const std::string& where) {
+    py::array_t<T, py::array::forcecast> arr = py::array_t<T, py::array::forcecast>::ensure(obj);
+    if (!arr) throw HierarchyError(where + ": data is not a numeric array");
+    if (arr.ndim() != 3 || arr.shape(0) != box.extent(0) || arr.shape(1) != box.extent(1) ||
+        arr.shape(2) != box.extent(2)) {
+        std::ostringstream s;
+        s << where << ": array shape (";
+        for (py::ssize_t d = 0; d < arr.ndim(); ++d) s << (d ? ", " : "") << arr.shape(d);
+        s << ") does not match the box (" << box.extent(0) << ", " << box.extent(1) << ", "
+          << box.extent(2) << ")";
+        throw HierarchyError(s.str());
+    }
+    // Element strides must be whole elements (a field of a packed structured array is
+    // not, nor is a misaligned view): copy such arrays into a C-ordered one.
+    constexpr auto size = static_cast<py::ssize_t>(sizeof(T));
+    const auto aligned = [&] {
+        if (reinterpret_cast<uintptr_t>(arr.data()) % alignof(T) != 0) return false;
+        for (int d = 0; d < 3; ++d) {
+            if (arr.strides(d) % size != 0) return false;
+        }
+        return true;
+    };
+    if (!aligned()) {
+        // np.array copies into fresh (aligned) memory; ascontiguousarray would keep a
+        // contiguous but misaligned view as it is.
+        py::object copy = py::module_::import("numpy").attr("array")(
+            arr, py::arg("dtype") = py::dtype::of<T>(), py::arg("order") = "C");
+        arr = py::array_t < T, py::array::c_style | py::array::forcecast > ::ensure(copy);
+    }
+    const Index3 strides{arr.strides(0) / size, arr.strides(1) / size, arr.strides(2) / size};
+    builder.add_box(level, box, arr.data(), strides);
+}
+
 std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::object& dx0,
                                        const std::vector<double>& ratios, const py::list& boxes,
                                        const py::object& domain, const std::string& source,
                                        const std::string& field,
                                        const std::vector<std::string>& fields, double time,
-                                       const py::object& frame_corner) {
+                                       const py::object& frame_corner, const std::string& dtype) {
+    const ValueStorage storage = value_storage(dtype, source);
     HierarchyInfo info;
     info.source = source;
     info.field = field;
@@ -75,7 +124,7 @@ std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::objec
         domain0 = {index3(d[0], source + ": domain"), index3(d[1], source + ": domain")};
     }
     HierarchyBuilder builder(three(origin, "origin"), three(dx0, "dx0"),
-                             integer_ratios(ratios, source), domain0, info);
+                             integer_ratios(ratios, source), domain0, info, storage);
     if (!frame_corner.is_none()) {
         builder.set_frame_corner(index3(frame_corner, source + ": frame_corner"));
     }
@@ -100,11 +149,8 @@ std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::objec
         const std::string at =
             source + ": level " + std::to_string(level) + " box " + std::to_string(index);
         const IndexBox box{index3(t[1], at), index3(t[2], at)};
-        py::array_t<double, py::array::forcecast> arr =
-            py::array_t<double, py::array::forcecast>::ensure(t[3]);
         std::ostringstream where;
         where << source << ": level " << level << " box " << index << " " << to_string(box);
-        if (!arr) throw HierarchyError(where.str() + ": data is not a numeric array");
         for (int a = 0; a < 3; ++a) {
             // Before anything computes extents, which could overflow near the int64 limits.
             if (box.lo[a] < -kMaxIndex || box.lo[a] > kMaxIndex || box.hi[a] < -kMaxIndex ||
@@ -113,35 +159,14 @@ std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::objec
             }
         }
         if (box.empty()) throw HierarchyError(where.str() + ": empty box (hi < lo)");
-        if (arr.ndim() != 3 || arr.shape(0) != box.extent(0) || arr.shape(1) != box.extent(1) ||
-            arr.shape(2) != box.extent(2)) {
-            std::ostringstream s;
-            s << where.str() << ": array shape (";
-            for (py::ssize_t d = 0; d < arr.ndim(); ++d) s << (d ? ", " : "") << arr.shape(d);
-            s << ") does not match the box (" << box.extent(0) << ", " << box.extent(1) << ", "
-              << box.extent(2) << ")";
-            throw HierarchyError(s.str());
+        // float32 data goes to float32 storage as it is; everything else is read as doubles
+        // (float32 storage then rounds each value, checking its range).
+        const py::object data = t[3];
+        if (storage == ValueStorage::Float32 && is_float32(data)) {
+            add_array<float>(builder, level, box, data, where.str());
+        } else {
+            add_array<double>(builder, level, box, data, where.str());
         }
-        // Element strides must be whole doubles (a field of a packed structured array
-        // is not, nor is a misaligned view): copy such arrays into a C-ordered one.
-        const auto aligned = [&] {
-            if (reinterpret_cast<uintptr_t>(arr.data()) % alignof(double) != 0) return false;
-            for (int d = 0; d < 3; ++d) {
-                if (arr.strides(d) % static_cast<py::ssize_t>(sizeof(double)) != 0) return false;
-            }
-            return true;
-        };
-        if (!aligned()) {
-            // np.array copies into fresh (aligned) memory; ascontiguousarray would keep a
-            // contiguous but misaligned view as it is.
-            py::object copy = py::module_::import("numpy").attr("array")(
-                arr, py::arg("dtype") = "float64", py::arg("order") = "C");
-            arr = py::array_t < double, py::array::c_style | py::array::forcecast > ::ensure(copy);
-        }
-        const Index3 strides{arr.strides(0) / static_cast<py::ssize_t>(sizeof(double)),
-                             arr.strides(1) / static_cast<py::ssize_t>(sizeof(double)),
-                             arr.strides(2) / static_cast<py::ssize_t>(sizeof(double))};
-        builder.add_box(level, box, arr.data(), strides);
     }
     py::gil_scoped_release release;
     return builder.finish();
@@ -183,12 +208,17 @@ NaN values mean "no data" (rendered transparent); infinities are rejected.
                     py::arg("domain") = py::none(), py::arg("source") = "<arrays>",
                     py::arg("field") = "value", py::arg("fields") = std::vector<std::string>{},
                     py::arg("time") = 0.0, py::arg("frame_corner") = py::none(),
+                    py::arg("dtype") = "float64",
                     "Build from a list of (level, lo, hi, array); lo/hi are inclusive indices "
                     "of the level, array has shape (nx, ny, nz), x first. domain is the "
                     "physical domain (lo, hi) in level-0 indices (default: bounding box of "
                     "level 0). frame_corner: the level-0 index whose low corner the mesh "
                     "computes from (default: the domain's low corner); a part of a larger "
-                    "hierarchy given the whole one's corner renders bit for bit like it.")
+                    "hierarchy given the whole one's corner renders bit for bit like it. "
+                    "dtype: 'float64' (default) or 'float32', how the values are stored; "
+                    "float32 halves their memory, rounding float64 data to float32 (a value "
+                    "beyond float32's range is an error), and renders exactly what a float64 "
+                    "hierarchy of the rounded values renders.")
         .def_property_readonly("num_levels", &Hierarchy::num_levels)
         .def_property_readonly("ratios",
                                [](const Hierarchy& h) {
@@ -234,15 +264,26 @@ NaN values mean "no data" (rendered transparent); infinities are rejected.
                 }
                 const IndexBox& box = lev.boxes[static_cast<size_t>(b)];
                 const py::ssize_t nx = box.extent(0), ny = box.extent(1), nz = box.extent(2);
-                const py::ssize_t e = sizeof(double);
-                py::array view(py::dtype::of<double>(), {nx, ny, nz}, {e, e * nx, e * nx * ny},
-                               h.box_data(l, b), self);
+                const BoxValues values = h.box_values(l, b);
+                const py::ssize_t e = values.f32 ? sizeof(float) : sizeof(double);
+                const py::dtype type =
+                    values.f32 ? py::dtype::of<float>() : py::dtype::of<double>();
+                const void* data = values.f32 ? static_cast<const void*>(values.f32)
+                                              : static_cast<const void*>(values.f64);
+                py::array view(type, {nx, ny, nz}, {e, e * nx, e * nx * ny}, data, self);
                 py::detail::array_proxy(view.ptr())->flags &=
                     ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
                 return view;
             },
             py::arg("level"), py::arg("box"),
-            "Read-only view (nx, ny, nz), x first, of one box's values.")
+            "Read-only view (nx, ny, nz), x first, of one box's values, in the "
+            "hierarchy's dtype.")
+        .def_property_readonly(
+            "dtype",
+            [](const Hierarchy& h) {
+                return h.storage() == ValueStorage::Float32 ? "float32" : "float64";
+            },
+            "How the values are stored: 'float64' or 'float32'.")
         .def_property_readonly("field", [](const Hierarchy& h) { return h.info().field; })
         .def_property_readonly("fields", [](const Hierarchy& h) { return h.info().fields; })
         .def_property_readonly("time", [](const Hierarchy& h) { return h.info().time; })

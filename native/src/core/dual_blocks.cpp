@@ -109,7 +109,7 @@ DualBlocks build_dual_blocks(const Mesh& mesh) {
                     for (int64_t x = b.lo[0]; x <= b.hi[0] + 1; ++x) {
                         const CellRef r = h.find(blk.level, {x, y, z});
                         if (!r.valid()) throw std::logic_error("dual block corner is no cell");
-                        out.values.push_back(h.values()[r.value_index]);
+                        out.values.push_back(h.value(r.value_index));
                     }
                 }
             }

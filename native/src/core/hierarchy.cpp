@@ -8,8 +8,15 @@
 
 namespace amrstitch {
 
-const double* Hierarchy::box_data(int l, int b) const {
-    return values_.data() + level(l).offsets[static_cast<size_t>(b)];
+BoxValues Hierarchy::box_values(int l, int b) const {
+    const size_t offset = level(l).offsets[static_cast<size_t>(b)];
+    BoxValues v;
+    if (storage_ == ValueStorage::Float32) {
+        v.f32 = values32_.data() + offset;
+    } else {
+        v.f64 = values_.data() + offset;
+    }
+    return v;
 }
 
 CellRef Hierarchy::find(int l, const Index3& p) const { return find(l, p, -1); }
@@ -25,7 +32,8 @@ CellRef Hierarchy::find(int l, const Index3& p, int32_t hint) const {
 }
 
 size_t Hierarchy::memory_bytes() const {
-    size_t bytes = values_.capacity() * sizeof(double) + sizeof(Hierarchy);
+    size_t bytes = values_.capacity() * sizeof(double) + values32_.capacity() * sizeof(float) +
+                   sizeof(Hierarchy);
     for (const Level& lev : levels_) {
         bytes += lev.boxes.capacity() * sizeof(IndexBox) + lev.offsets.capacity() * sizeof(size_t) +
                  lev.index.memory_bytes();
@@ -35,8 +43,9 @@ size_t Hierarchy::memory_bytes() const {
 
 HierarchyBuilder::HierarchyBuilder(const Vec3& origin, const Vec3& dx0,
                                    const std::vector<int64_t>& ratios, const IndexBox& domain0,
-                                   HierarchyInfo info)
+                                   HierarchyInfo info, ValueStorage storage)
     : h_(std::make_unique<Hierarchy>()), ratios_(ratios), dx0_(dx0) {
+    h_->storage_ = storage;
     h_->world_origin_ = origin;
     h_->info_ = std::move(info);
     for (int a = 0; a < 3; ++a) {
@@ -78,7 +87,7 @@ std::string HierarchyBuilder::where(int level, int box) const {
     return s.str();
 }
 
-double* HierarchyBuilder::add_box_uninitialised(int level, const IndexBox& box) {
+size_t HierarchyBuilder::reserve_box(int level, const IndexBox& box) {
     if (level < 0 || level > 64) {
         throw HierarchyError(h_->info_.source + ": level " + std::to_string(level) +
                              " out of range");
@@ -117,24 +126,61 @@ double* HierarchyBuilder::add_box_uninitialised(int level, const IndexBox& box) 
         h_->levels_.push_back(fine);
     }
     Level& lev = h_->levels_[static_cast<size_t>(level)];
-    const size_t offset = h_->values_.size();
-    const int64_t n = box.num_cells();
+    const size_t offset = h_->num_cells();
+    const size_t end = offset + static_cast<size_t>(box.num_cells());
     lev.boxes.push_back(box);
     lev.offsets.push_back(offset);
-    h_->values_.resize(offset + static_cast<size_t>(n));
-    return h_->values_.data() + offset;
+    if (h_->storage_ == ValueStorage::Float32) {
+        h_->values32_.resize(end);
+    } else {
+        h_->values_.resize(end);
+    }
+    return offset;
+}
+
+template <typename T>
+void HierarchyBuilder::copy_box(int level, const IndexBox& box, const T* data,
+                                const Index3& strides) {
+    const size_t offset = reserve_box(level, box);
+    const int64_t nx = box.extent(0), ny = box.extent(1), nz = box.extent(2);
+    const bool to_float = h_->storage_ == ValueStorage::Float32;
+    double* out64 = to_float ? nullptr : h_->values_.data() + offset;
+    float* out32 = to_float ? h_->values32_.data() + offset : nullptr;
+    constexpr double kFloatMax = static_cast<double>(std::numeric_limits<float>::max());
+    for (int64_t k = 0; k < nz; ++k)
+        for (int64_t j = 0; j < ny; ++j) {
+            const T* row = data + j * strides[1] + k * strides[2];
+            const int64_t at = nx * (j + ny * k);
+            if (!to_float) {
+                for (int64_t i = 0; i < nx; ++i)
+                    out64[at + i] = static_cast<double>(row[i * strides[0]]);
+                continue;
+            }
+            for (int64_t i = 0; i < nx; ++i) {
+                const double x = static_cast<double>(row[i * strides[0]]);
+                // Beyond the largest float a value would round to an infinity: the file's
+                // data, not an infinity, so say which.
+                if (std::isfinite(x) && std::abs(x) > kFloatMax) {
+                    const int b =
+                        static_cast<int>(h_->levels_[static_cast<size_t>(level)].boxes.size()) - 1;
+                    std::ostringstream s;
+                    s << where(level, b) << ": value " << x
+                      << " is beyond float32's range (3.4e38); load it with float64 storage";
+                    throw HierarchyError(s.str());
+                }
+                out32[at + i] = static_cast<float>(x);
+            }
+        }
 }
 
 void HierarchyBuilder::add_box(int level, const IndexBox& box, const double* data,
                                const Index3& strides) {
-    double* out = add_box_uninitialised(level, box);
-    const int64_t nx = box.extent(0), ny = box.extent(1), nz = box.extent(2);
-    for (int64_t k = 0; k < nz; ++k)
-        for (int64_t j = 0; j < ny; ++j) {
-            const double* row = data + j * strides[1] + k * strides[2];
-            double* dst = out + nx * (j + ny * k);
-            for (int64_t i = 0; i < nx; ++i) dst[i] = row[i * strides[0]];
-        }
+    copy_box(level, box, data, strides);
+}
+
+void HierarchyBuilder::add_box(int level, const IndexBox& box, const float* data,
+                               const Index3& strides) {
+    copy_box(level, box, data, strides);
 }
 
 static int64_t covered_cells(const Level& lev, const IndexBox& region) {
@@ -193,16 +239,17 @@ void HierarchyBuilder::validate_nesting(int l) const {
     }
 }
 
-void HierarchyBuilder::validate_values() {
+template <typename T>
+void HierarchyBuilder::validate_values(const std::vector<T>& values) {
     double vmin = std::numeric_limits<double>::infinity();
     double vmax = -vmin;
     for (int l = 0; l < h_->num_levels(); ++l) {
         const Level& lev = h_->levels_[static_cast<size_t>(l)];
         for (size_t b = 0; b < lev.boxes.size(); ++b) {
-            const double* v = h_->values_.data() + lev.offsets[b];
+            const T* v = values.data() + lev.offsets[b];
             const int64_t n = lev.boxes[b].num_cells();
             for (int64_t i = 0; i < n; ++i) {
-                const double x = v[i];
+                const double x = static_cast<double>(v[i]);
                 if (std::isnan(x)) continue;  // NaN means "no data"
                 if (std::isinf(x)) {
                     throw HierarchyError(where(l, static_cast<int>(b)) +
@@ -322,7 +369,11 @@ std::shared_ptr<Hierarchy> HierarchyBuilder::finish() {
         validate_level(l);
         if (l > 0) validate_nesting(l);
     }
-    validate_values();
+    if (h_->storage_ == ValueStorage::Float32) {
+        validate_values(h_->values32_);
+    } else {
+        validate_values(h_->values_);
+    }
     std::shared_ptr<Hierarchy> out(h_.release());
     return out;
 }

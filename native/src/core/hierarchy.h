@@ -1,5 +1,7 @@
 // An immutable, validated AMR hierarchy: levels of non-overlapping boxes with
-// cell-centred data of one field (float64, x fastest per box).
+// cell-centred data of one field (x fastest per box), stored as float64 or, to halve the
+// values' memory, float32 (ValueStorage). Every computation reads a value as a double:
+// a float32 hierarchy renders exactly as a float64 one holding the float32-rounded values.
 //
 // Two coordinate systems (issue 12, DESIGN.md section 10 "a frame for precision"):
 //  - world: what the user and the files give (origin, dx of each level);
@@ -24,7 +26,7 @@ namespace amrstitch {
 
 struct Level {
     std::vector<IndexBox> boxes;
-    std::vector<size_t> offsets;  // start of each box in Hierarchy::values()
+    std::vector<size_t> offsets;  // start of each box in the hierarchy's values
     Vec3 dx{1, 1, 1};             // cell size in the mesh frame
     Vec3 world_dx{1, 1, 1};       // cell size in world units
     int64_t ratio_to_finer = 0;   // 0 on the finest level
@@ -33,7 +35,17 @@ struct Level {
     LevelIndex index;
 };
 
-// Where a cell's value lives: box and offset inside values().
+// How a hierarchy stores its values.
+enum class ValueStorage : uint8_t { Float64 = 0, Float32 = 1 };
+
+// One box's values in their storage (exactly one pointer is set), read as doubles.
+struct BoxValues {
+    const double* f64 = nullptr;
+    const float* f32 = nullptr;
+    double operator[](int64_t i) const { return f32 ? static_cast<double>(f32[i]) : f64[i]; }
+};
+
+// Where a cell's value lives: box and offset inside the hierarchy's values.
 struct CellRef {
     int32_t box = -1;
     size_t value_index = 0;
@@ -71,8 +83,12 @@ class Hierarchy {
         for (int a = 0; a < 3; ++a) w[a] = world_corner_[a] + f[a] * frame_scale_;
         return w;
     }
-    const std::vector<double>& values() const { return values_; }
-    const double* box_data(int l, int b) const;
+    ValueStorage storage() const { return storage_; }
+    // Value number i (CellRef::value_index), as a double whatever the storage.
+    double value(size_t i) const {
+        return storage_ == ValueStorage::Float32 ? static_cast<double>(values32_[i]) : values_[i];
+    }
+    BoxValues box_values(int l, int b) const;
     // The cell (l, p) if some box of level l holds it.
     CellRef find(int l, const Index3& p) const;
     // The same, trying box `hint` first (-1: none): neighbouring cells share boxes.
@@ -87,7 +103,9 @@ class Hierarchy {
     // Min and max over all finite values (NaN marks "no data").
     double value_min() const { return vmin_; }
     double value_max() const { return vmax_; }
-    size_t num_cells() const { return values_.size(); }
+    size_t num_cells() const {
+        return storage_ == ValueStorage::Float32 ? values32_.size() : values_.size();
+    }
     size_t memory_bytes() const;
 
     const std::string& source() const { return info_.source; }
@@ -96,7 +114,9 @@ class Hierarchy {
   private:
     friend class HierarchyBuilder;
     std::vector<Level> levels_;
-    std::vector<double> values_;
+    ValueStorage storage_ = ValueStorage::Float64;
+    std::vector<double> values_;   // with Float64 storage
+    std::vector<float> values32_;  // with Float32 storage
     Vec3 origin_{0, 0, 0};
     Vec3 world_origin_{0, 0, 0};
     Vec3 world_corner_{0, 0, 0};
@@ -112,12 +132,14 @@ class HierarchyBuilder {
     // domain0 is the physical domain in level-0 indices; empty means "the bounding box
     // of the level-0 boxes". info.source names the file in error messages.
     HierarchyBuilder(const Vec3& origin, const Vec3& dx0, const std::vector<int64_t>& ratios,
-                     const IndexBox& domain0, HierarchyInfo info);
+                     const IndexBox& domain0, HierarchyInfo info,
+                     ValueStorage storage = ValueStorage::Float64);
 
-    // Copies one box; strides are in elements, so any numpy layout works.
+    // Copies one box into the storage; strides are in elements, so any numpy layout
+    // works. A finite double beyond float32's range, given to Float32 storage, is an error
+    // naming the box (rounding it would turn it into an infinity).
     void add_box(int level, const IndexBox& box, const double* data, const Index3& strides);
-    // Reserve a box and return where to write its values (x fastest).
-    double* add_box_uninitialised(int level, const IndexBox& box);
+    void add_box(int level, const IndexBox& box, const float* data, const Index3& strides);
 
     // Put frame position 0 at the low corner of level-0 cell `lo0` instead of the
     // domain's: a part of a larger hierarchy (a brick) then computes in the same frame as
@@ -130,10 +152,15 @@ class HierarchyBuilder {
     std::shared_ptr<Hierarchy> finish();
 
   private:
+    // Reserves a box's values (after checking the box) and returns its offset.
+    size_t reserve_box(int level, const IndexBox& box);
+    template <typename T>
+    void copy_box(int level, const IndexBox& box, const T* data, const Index3& strides);
+    template <typename T>
+    void validate_values(const std::vector<T>& values);
     std::string where(int level, int box) const;
     void validate_level(int l) const;
     void validate_nesting(int l) const;
-    void validate_values();
     void make_frame();
     void check_lattice_range() const;
 

@@ -167,7 +167,7 @@ CellCorners Mesh::corners_from(const CubeCorners& r) const {
     CellCorners cc;
     for (size_t c = 0; c < 8; ++c) {
         cc.vertex[c] = static_cast<uint32_t>(r.ref[c].value_index);
-        cc.value[c] = hierarchy_->values()[r.ref[c].value_index];
+        cc.value[c] = hierarchy_->value(r.ref[c].value_index);
         // The same expression as everywhere else a cell centre is needed (bit-identical).
         cc.position[c] = hierarchy_->cell_centre(r.level[c], r.index[c]);
     }
@@ -304,7 +304,7 @@ Vec3 Mesh::vertex_position(uint32_t v) const {
 
 double Mesh::vertex_value(uint32_t v) const {
     const size_t n = hierarchy_->num_cells();
-    return v >= n ? apexes_[v - n].value : hierarchy_->values()[v];
+    return v >= n ? apexes_[v - n].value : hierarchy_->value(v);
 }
 
 CellCorners Mesh::corners(const ExplicitCell& cell) const {
@@ -460,7 +460,7 @@ double Mesh::sample(const Vec3& p, int* level) const {
             int box = -1;
             if (!regular_cube(l, cv, box)) continue;
             const IndexBox& b = lev.boxes[static_cast<size_t>(box)];
-            const double* data = hierarchy_->box_data(l, box);
+            const BoxValues data = hierarchy_->box_values(l, box);
             std::array<double, 8> v;
             for (size_t n = 0; n < 8; ++n) v[n] = data[b.flat_offset(add(cv, kCornerOffset[n]))];
             return trilinear_value(v, tv);

@@ -11,8 +11,8 @@
 //
 // Corner order: corner c sits at cube parameters (c & 1, (c >> 1) & 1, (c >> 2) & 1), i.e.
 // bit 0 is x. Vertices are cells of the hierarchy: a vertex id is the cell's index in
-// Hierarchy::values() (apexes of split cubes follow after the last cell), so two corners
-// share a vertex id exactly when they share a representative cell.
+// the hierarchy's values (CellRef::value_index; apexes of split cubes follow after the last cell),
+// so two corners share a vertex id exactly when they share a representative cell.
 //
 // Lifetime (top-down progressive rendering, paper section 6): a cell of level l is part
 // of pass k (levels 0..k rendered) when l <= k < removed_at. removed_at is l + 1 for a

@@ -6,8 +6,10 @@
 namespace amrstitch {
 namespace {
 
-// The 8 corner values of the cube whose lower corner is d (corner order of mesh.h).
-inline void cube_corners(const double* d, int64_t sx, int64_t sxy, double* v) {
+// The 8 corner values of the cube whose lower corner is d (corner order of mesh.h), as
+// doubles whatever the storage.
+template <typename T>
+inline void cube_corners(const T* d, int64_t sx, int64_t sxy, double* v) {
     v[0] = d[0];
     v[1] = d[1];
     v[2] = d[sx];
@@ -18,9 +20,9 @@ inline void cube_corners(const double* d, int64_t sx, int64_t sxy, double* v) {
     v[7] = d[sxy + sx + 1];
 }
 
-}  // namespace
-
-void transparent_cubes(const RegionMarch& R, const Shading& sh, std::vector<uint64_t>& bits) {
+template <typename T>
+void transparent_cubes_in(const RegionMarch& R, const T* data, const Shading& sh,
+                          std::vector<uint64_t>& bits) {
     const IndexBox cubes{R.clo, R.chi};
     bits.assign(static_cast<size_t>((cubes.num_cells() + 63) / 64), 0);
     const int64_t sx = R.stride[1], sxy = R.stride[2];
@@ -28,8 +30,7 @@ void transparent_cubes(const RegionMarch& R, const Shading& sh, std::vector<uint
     double v[8];
     for (int64_t k = R.clo[2]; k <= R.chi[2]; ++k) {
         for (int64_t j = R.clo[1]; j <= R.chi[1]; ++j) {
-            const double* d =
-                R.data + (R.clo[0] - R.blo[0]) + sx * (j - R.blo[1]) + sxy * (k - R.blo[2]);
+            const T* d = data + (R.clo[0] - R.blo[0]) + sx * (j - R.blo[1]) + sxy * (k - R.blo[2]);
             for (int64_t i = R.clo[0]; i <= R.chi[0]; ++i, ++d, ++n) {
                 cube_corners(d, sx, sxy, v);
                 if (sh.skip(v)) bits[static_cast<size_t>(n >> 6)] |= uint64_t{1} << (n & 63);
@@ -38,8 +39,9 @@ void transparent_cubes(const RegionMarch& R, const Shading& sh, std::vector<uint
     }
 }
 
-void march_region(const Ray& ray, double a, double b, const RegionMarch& R, const Shading& sh,
-                  Accum& acc, Crossings& count) {
+template <typename T>
+void march_region_in(const Ray& ray, double a, double b, const RegionMarch& R, const T* data,
+                     const Shading& sh, Accum& acc, Crossings& count) {
     Index3 c;
     double tn[3];
     int step[3];
@@ -81,8 +83,7 @@ void march_region(const Ray& ray, double a, double b, const RegionMarch& R, cons
         // Cubes outside the ray's range are stepped over, not sampled: their crossings
         // still place the samples of a cube that straddles a limit.
         if (te > t && te > ray.cut0 && t < ray.cut1 && !(R.clear[cube >> 6] >> (cube & 63) & 1)) {
-            const double* d = R.data + base;
-            cube_corners(d, sx, sxy, v);
+            cube_corners(data + base, sx, sxy, v);
             const Vec3 lo{R.coord(0, c[0]), R.coord(1, c[1]), R.coord(2, c[2])};
             integrate_box(ray, t, te, lo, R.inv, v, sh, acc);
             ++count.shaded;
@@ -100,6 +101,25 @@ void march_region(const Ray& ray, double a, double b, const RegionMarch& R, cons
     }
 }
 
+}  // namespace
+
+void transparent_cubes(const RegionMarch& R, const Shading& sh, std::vector<uint64_t>& bits) {
+    if (R.data32) {
+        transparent_cubes_in(R, R.data32, sh, bits);
+    } else {
+        transparent_cubes_in(R, R.data, sh, bits);
+    }
+}
+
+void march_region(const Ray& ray, double a, double b, const RegionMarch& R, const Shading& sh,
+                  Accum& acc, Crossings& count) {
+    if (R.data32) {
+        march_region_in(ray, a, b, R, R.data32, sh, acc, count);
+    } else {
+        march_region_in(ray, a, b, R, R.data, sh, acc, count);
+    }
+}
+
 bool all_set(const std::vector<uint64_t>& bits, int64_t n) {
     for (int64_t w = 0; w < n / 64; ++w) {
         if (bits[static_cast<size_t>(w)] != ~uint64_t{0}) return false;
@@ -112,11 +132,12 @@ namespace {
 
 // A march over the cubes `cubes` of `level` whose corner values are `data`, laid out
 // x fastest over the points lo.. with `nx` by `ny` points per layer.
-RegionMarch make_march(const Hierarchy& h, int level, const IndexBox& cubes, const double* data,
+RegionMarch make_march(const Hierarchy& h, int level, const IndexBox& cubes, BoxValues data,
                        const Index3& lo, int64_t nx, int64_t ny) {
     const Vec3& dx = h.level(level).dx;
     RegionMarch rc;
-    rc.data = data;
+    rc.data = data.f64;
+    rc.data32 = data.f32;
     rc.clear = nullptr;
     rc.blo = lo;
     rc.stride = {1, nx, nx * ny};
@@ -133,13 +154,15 @@ RegionMarch make_march(const Hierarchy& h, int level, const IndexBox& cubes, con
 
 RegionMarch region_march(const Hierarchy& h, const RegularRegion& r) {
     const IndexBox& box = h.level(r.level).boxes[static_cast<size_t>(r.box)];
-    return make_march(h, r.level, r.cubes, h.box_data(r.level, r.box), box.lo, box.extent(0),
+    return make_march(h, r.level, r.cubes, h.box_values(r.level, r.box), box.lo, box.extent(0),
                       box.extent(1));
 }
 
 RegionMarch block_march(const Hierarchy& h, const DualBlocks& blocks, const DualBlock& b) {
     // A block stores its own corner values: one more point than cubes along each axis.
-    return make_march(h, b.level, b.cubes, blocks.data(b), b.cubes.lo, b.cubes.extent(0) + 1,
+    BoxValues values;
+    values.f64 = blocks.data(b);
+    return make_march(h, b.level, b.cubes, values, b.cubes.lo, b.cubes.extent(0) + 1,
                       b.cubes.extent(1) + 1);
 }
 

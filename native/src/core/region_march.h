@@ -14,7 +14,10 @@
 namespace amrstitch {
 
 struct RegionMarch {
-    const double* data;     // corner values, x fastest
+    // Corner values, x fastest: a region's box data in the hierarchy's storage (one of the
+    // two is set), or a block's gathered values (data).
+    const double* data;
+    const float* data32;
     const uint64_t* clear;  // one bit per cube (x fastest): transparent, skip it
     Index3 blo;             // index of data[0]
     Index3 stride;          // 1, nx, nx * ny

@@ -22,7 +22,7 @@ import numpy as np
 
 from .._core import Hierarchy
 from ..io import detect_format, load
-from ..io._common import build, choose_field, fail, file_size, where
+from ..io._common import as_values, build, choose_field, fail, file_size, value_dtype, where
 from ..io.plotfile import (
     PlotfileHeader,
     PlotfileLevel,
@@ -77,6 +77,7 @@ def crop_hierarchy(h: Hierarchy, region: Brick) -> Hierarchy | None:
         field=h.field,
         fields=list(h.fields),
         time=h.time,
+        dtype=h.dtype,  # the whole's storage
     )
 
 
@@ -132,7 +133,14 @@ class _PartReader:
         return self.handles[path]
 
     def read(
-        self, lev: PlotfileLevel, b: int, comp: int, lo: np.ndarray, hi: np.ndarray, source: str
+        self,
+        lev: PlotfileLevel,
+        b: int,
+        comp: int,
+        lo: np.ndarray,
+        hi: np.ndarray,
+        source: str,
+        dtype: str = "float64",
     ) -> np.ndarray:
         blo, bhi = lev.boxes[b]
         at = where(source, lev.level, b, blo, bhi)
@@ -160,7 +168,7 @@ class _PartReader:
                 shape=(nx, ny, nz),
                 order="F",
             )
-            part = np.array(field[x, y, z], dtype=np.float64)
+            part = np.array(as_values(field[x, y, z], dtype))
         except OSError as e:
             raise fail(at, f"cannot read {path.name}: {e.strerror or e}") from None
         del field
@@ -174,11 +182,13 @@ def read_plotfile_region(
     field: str | int | None = None,
     max_level: int | None = None,
     header: PlotfileHeader | None = None,
+    dtype: str = "float64",
 ) -> tuple[Hierarchy | None, int]:
     """The boxes of a plotfile meeting `region` (level-0 cells), cut to it, and the
-    number of data bytes read. None when no box meets the region."""
+    number of data bytes read. None when no box meets the region. dtype: the storage."""
     header = header or read_header(path, max_level)
     source = str(header.path)
+    dtype = value_dtype(source, dtype)
     comp = choose_field(source, header.fields, field)
     _check_geometry(header, source)
     layout = plotfile_layout(header)
@@ -191,7 +201,7 @@ def read_plotfile_region(
             if len(keep) == 0:
                 break  # properly nested: no finer box can meet the region either
             for b, blo, bhi in zip(keep, lo, hi, strict=True):
-                data = reader.read(lev, int(b), comp, blo, bhi, source)
+                data = reader.read(lev, int(b), comp, blo, bhi, source, dtype)
                 items.append(
                     (lev.level, tuple(int(v) for v in blo), tuple(int(v) for v in bhi), data)
                 )
@@ -210,6 +220,7 @@ def read_plotfile_region(
         field=header.fields[comp],
         fields=header.fields,
         time=header.time,
+        dtype=dtype,
     )
     return h, reader.bytes_read
 
@@ -219,9 +230,10 @@ def load_region(
     region: Brick,
     field: str | int | None = None,
     max_level: int | None = None,
+    dtype: str = "float64",
 ) -> Hierarchy | None:
     """The part of any supported file inside `region`: plotfiles read only that part,
-    other formats are loaded whole and cut."""
+    other formats are loaded whole and cut. dtype: the storage (Hierarchy.from_arrays)."""
     if detect_format(path) == "plotfile":
-        return read_plotfile_region(path, region, field, max_level)[0]
-    return crop_hierarchy(load(path, field=field, max_level=max_level), region)
+        return read_plotfile_region(path, region, field, max_level, dtype=dtype)[0]
+    return crop_hierarchy(load(path, field=field, max_level=max_level, dtype=dtype), region)

@@ -136,7 +136,7 @@ def render_brick(
     t0, c0 = time.perf_counter(), time.process_time()
     region = plan_.region(index)
     if isinstance(plan_.source, (str, os.PathLike)):
-        h = load_region(plan_.source, region, plan_.field, plan_.max_level)
+        h = load_region(plan_.source, region, plan_.field, plan_.max_level, settings.dtype)
     else:
         h = crop_hierarchy(plan_.source, region)
     t1, c1 = time.perf_counter(), time.process_time()

@@ -30,6 +30,7 @@ def add_series_parser(sub: argparse._SubParsersAction) -> None:
     s.add_argument("--skip-existing", action="store_true", help="keep frames already written")
     s.add_argument("--field", default=None, help="field to render (default: the first)")
     s.add_argument("--max-level", type=int, default=None, help="finest level to load")
+    cli_options.add_storage_option(s)
     s.add_argument("--size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"))
     s.add_argument(
         "--camera",
@@ -94,6 +95,7 @@ def series_command(args: argparse.Namespace) -> int:
             samples_per_cell=args.samples_per_cell,
             mapping=args.mapping,
             integration=args.integration,
+            dtype=args.dtype,
             min_cell_pixels=args.min_cell_pixels,
             threads=args.threads,
         )

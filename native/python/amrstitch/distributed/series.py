@@ -48,7 +48,7 @@ def describe_step(path: str, settings: RenderSettings) -> Domain:
     `python -m amrstitch render` chooses them (runs on a worker)."""
     from ..cli import load_default_field
 
-    h = load_default_field(path, settings.field, settings.max_level)
+    h = load_default_field(path, settings.field, settings.max_level, settings.dtype)
     auto = settings.range is None or not (settings.log or settings.linear)
     return domain_of(h, auto=auto)
 
@@ -78,7 +78,8 @@ def render_step(
     if skip_existing and all(os.path.exists(f) for f in info["files"]):
         return {**info, "skipped": True}
     t0 = time.perf_counter()
-    h = load(path, field=domain.field, max_level=settings.max_level)  # the series' field
+    # The series' field.
+    h = load(path, field=domain.field, max_level=settings.max_level, dtype=settings.dtype)
     t1 = time.perf_counter()
     mesh = Mesh(h)
     t2 = time.perf_counter()

@@ -57,6 +57,7 @@ class RenderSettings:
     samples_per_cell: int = 4
     mapping: str = "exact"
     integration: str = "samples"  # or "preintegrated" (render()'s integration)
+    dtype: str = "float64"  # or "float32": how each step's values are stored (load()'s dtype)
     # Per-view level choice (render()'s min_cell_pixels); whole steps only, not bricks.
     min_cell_pixels: float = 0.0
     threads: int = 0  # native threads per task; 0 = every core of the worker's machine

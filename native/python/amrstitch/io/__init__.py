@@ -18,7 +18,7 @@ import re
 from pathlib import Path
 
 from .._core import Hierarchy
-from ._common import fail, reader, regular_size
+from ._common import fail, reader, regular_size, value_dtype
 from .amrclaw import field_names, read_amrclaw, read_amrclaw_grids, write_amrclaw
 from .npz import read_npz, save_npz
 from .plotfile import read_header, read_plotfile, write_plotfile
@@ -103,23 +103,31 @@ def describe(path: str | os.PathLike) -> dict:
 
 @reader
 def load(
-    path: str | os.PathLike, field: str | int | None = None, max_level: int | None = None
+    path: str | os.PathLike,
+    field: str | int | None = None,
+    max_level: int | None = None,
+    *,
+    dtype: str = "float64",
 ) -> Hierarchy:
     """Load one field of an AMR file into a validated Hierarchy.
 
     path: plotfile folder or its Header, AMRClaw fort.t/q/bNNNN, or an amrstitch .npz.
     field: a name from the file (see ``Hierarchy.fields``), a component index, or None
     for the first field. max_level: highest level to read (None = all); finer levels
-    are not read at all.
+    are not read at all. dtype: how the values are stored, 'float64' (default) or
+    'float32': half the values' memory; float64 data is rounded to float32 (a value
+    beyond float32's range is an error naming its box), float32 data is kept exactly.
+    Rendering computes in double either way: the image is that of the stored values.
     """
     if max_level is not None and int(max_level) < 0:
         raise fail(path, f"max_level {max_level} is negative")
+    dtype = value_dtype(path, dtype)
     kind = detect_format(path)
     if kind == "plotfile":
-        return read_plotfile(path, field, max_level)
+        return read_plotfile(path, field, max_level, dtype=dtype)
     if kind == "amrclaw":
-        return read_amrclaw(path, field, max_level)
-    return read_npz(path, field, max_level)
+        return read_amrclaw(path, field, max_level, dtype=dtype)
+    return read_npz(path, field, max_level, dtype=dtype)
 
 
 __all__ = [

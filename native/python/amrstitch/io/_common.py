@@ -27,6 +27,10 @@ MAX_RATIO = 2**52
 MAX_HEADER_BYTES = 256 << 20
 
 
+# How a Hierarchy may store its values (Hierarchy.from_arrays' dtype).
+VALUE_DTYPES = ("float64", "float32")
+
+
 def fail(source: object, message: str) -> HierarchyError:
     """A HierarchyError whose message starts with the file it is about."""
     return HierarchyError(f"{source}: {message}")
@@ -161,6 +165,26 @@ def _index3(source: object, what: str, v: object) -> tuple[int, int, int]:
     return tuple(_checked_int(source, what, x, -MAX_INDEX, MAX_INDEX) for x in items)
 
 
+def value_dtype(source: object, dtype: object) -> str:
+    """'float64' or 'float32' from a name or numpy dtype, else a HierarchyError."""
+    try:
+        name = np.dtype(dtype).name  # type: ignore[call-overload]
+    except TypeError:
+        name = None
+    if name not in VALUE_DTYPES:
+        raise fail(source, f"dtype {dtype!r} is not a value storage (give 'float64' or 'float32')")
+    return name
+
+
+def as_values(data: np.ndarray, dtype: str) -> np.ndarray:
+    """A box's data as the core takes it for this storage: float32 data for float32
+    storage as it is (no copy); anything else as float64 (for float32 storage the core
+    then rounds each value and refuses one beyond float32's range)."""
+    if dtype == "float32" and data.dtype == np.float32:
+        return data
+    return np.asarray(data, dtype=np.float64)
+
+
 F = TypeVar("F", bound=Callable)
 
 
@@ -207,10 +231,12 @@ def build(
     fields: Sequence[str],
     time: float,
     frame_corner: Sequence[int] | None = None,
+    dtype: str = "float64",
 ) -> Hierarchy:
     """Validate and build the Hierarchy (the C++ core checks everything else).
 
     frame_corner: see Hierarchy.from_arrays (a brick of a larger hierarchy).
+    dtype: the value storage, 'float64' or 'float32' (see Hierarchy.from_arrays).
 
     Numbers are range-checked here, so a corrupt header gives a HierarchyError naming
     the file, level and box rather than an OverflowError or a pybind11 cast error."""
@@ -242,6 +268,7 @@ def build(
         frame_corner=None
         if frame_corner is None
         else _index3(source, "frame corner", frame_corner),
+        dtype=value_dtype(source, dtype),
     )
 
 

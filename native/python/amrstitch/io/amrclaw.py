@@ -44,12 +44,14 @@ from ._common import (
     MAX_BOXES,
     MAX_FIELDS,
     MAX_INDEX,
+    as_values,
     build,
     choose_field,
     fail,
     file_size,
     reader,
     regular_size,
+    value_dtype,
     where,
 )
 
@@ -253,7 +255,12 @@ def _parse_q_data(
 
 
 def _read_binary(
-    bpath: Path, info: FrameInfo, grids: list[ClawGrid], comp: int | None, max_level: int | None
+    bpath: Path,
+    info: FrameInfo,
+    grids: list[ClawGrid],
+    comp: int | None,
+    max_level: int | None,
+    dtype: str,
 ) -> None:
     dtype = np.dtype("<f4" if info.format == "binary32" else "<f8")
     g = info.nghost
@@ -275,7 +282,8 @@ def _read_binary(
                 block = mm[off : off + count].reshape(shape, order="F")
                 inner = block[:, g : shape[1] - g, g : shape[2] - g, g : shape[3] - g]
                 sel = inner if comp is None else inner[comp]
-                gr.data = np.array(sel, dtype=np.float64)
+                # A copy: the memory map is closed below.
+                gr.data = np.array(as_values(sel, dtype))
             off += count
     finally:
         del mm
@@ -283,9 +291,13 @@ def _read_binary(
 
 @reader
 def read_amrclaw_grids(
-    path: str | os.PathLike, comp: int | None = None, max_level: int | None = None
+    path: str | os.PathLike,
+    comp: int | None = None,
+    max_level: int | None = None,
+    dtype: str = "float64",
 ) -> tuple[FrameInfo, list[ClawGrid]]:
-    """The frame's fort.t info and its grids (all components when comp is None)."""
+    """The frame's fort.t info and its grids (all components when comp is None); binary
+    float32 data stays float32 when dtype is 'float32'."""
     folder, frame = frame_paths(path)
     info = read_fort_t(folder / f"fort.t{frame}")
     qpath = folder / f"fort.q{frame}"
@@ -295,7 +307,7 @@ def read_amrclaw_grids(
         bpath = folder / f"fort.b{frame}"
         if not bpath.exists():
             raise fail(bpath, f"not found (fort.t says the frame is {info.format})")
-        _read_binary(bpath, info, grids, comp, max_level)
+        _read_binary(bpath, info, grids, comp, max_level, dtype)
     return info, grids
 
 
@@ -384,16 +396,22 @@ def _ratios(folder: Path, dxs: list[np.ndarray], source: str) -> list[int]:
 
 @reader
 def read_amrclaw(
-    path: str | os.PathLike, field: str | int | None = None, max_level: int | None = None
+    path: str | os.PathLike,
+    field: str | int | None = None,
+    max_level: int | None = None,
+    *,
+    dtype: str = "float64",
 ) -> Hierarchy:
-    """Load one component of an AMRClaw frame (fort.t/q/b path) up to max_level."""
+    """Load one component of an AMRClaw frame (fort.t/q/b path) up to max_level, stored
+    as dtype ('float64' or 'float32')."""
+    dtype = value_dtype(path, dtype)
     folder, frame = frame_paths(path)
     info = read_fort_t(folder / f"fort.t{frame}")
     names = field_names(info.meqn)
     if isinstance(field, str) and re.fullmatch(r"q\d+", field) and field not in names:
         field = int(field[1:])
     comp = choose_field(path, names, field)
-    info, grids = read_amrclaw_grids(path, comp, max_level)
+    info, grids = read_amrclaw_grids(path, comp, max_level, dtype)
     source = str(folder / f"fort.q{frame}")
     levels = sorted({g.level for g in grids})
     if levels != list(range(1, len(levels) + 1)):
@@ -438,6 +456,7 @@ def read_amrclaw(
         field=names[comp],
         fields=names,
         time=info.time,
+        dtype=dtype,
     )
 
 

@@ -14,7 +14,8 @@ domain        i8 (2, 3)    physical domain, inclusive lo/hi in level-0 indices
 levels        i8 (n,)      level of each box (boxes sorted by level)
 boxes         i8 (n, 2, 3) inclusive lo/hi of each box in its level's indices
 offsets       i8 (n+1,)    box b's values are values[offsets[b]:offsets[b+1]]
-values        f8 (N,)      cell values of all boxes, each box x fastest (Fortran order)
+values        f8 or f4     (N,) cell values of all boxes, each box x fastest (Fortran
+                           order); f4 when written from a float32 hierarchy
 field         str ()       the field the values are
 fields        str (k,)     all fields of the file it came from
 time          f8 ()        simulation time
@@ -37,7 +38,17 @@ from tokenize import TokenError
 import numpy as np
 
 from .._core import Hierarchy, HierarchyError
-from ._common import MAX_INDEX, MAX_LEVELS, build, choose_field, fail, file_size, reader
+from ._common import (
+    MAX_INDEX,
+    MAX_LEVELS,
+    as_values,
+    build,
+    choose_field,
+    fail,
+    file_size,
+    reader,
+    value_dtype,
+)
 
 FORMAT = "amrstitch-hierarchy"
 VERSION = 1
@@ -65,7 +76,7 @@ def save_npz(hierarchy: Hierarchy, path: str | os.PathLike, *, compress: bool = 
         levels=np.array(levels, dtype=np.int64),
         boxes=np.array(boxes, dtype=np.int64).reshape(-1, 2, 3),
         offsets=np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64),
-        values=np.concatenate(chunks).astype(np.float64),
+        values=np.concatenate(chunks).astype(h.dtype),  # a float32 hierarchy's stay float32
         field=np.array(h.field),
         fields=np.array(list(h.fields)),
         time=np.array(h.time, dtype=np.float64),
@@ -160,10 +171,16 @@ def _ints(path: Path, key: str, a: np.ndarray, lo: int, hi: int) -> np.ndarray:
 
 @reader
 def read_npz(
-    path: str | os.PathLike, field: str | int | None = None, max_level: int | None = None
+    path: str | os.PathLike,
+    field: str | int | None = None,
+    max_level: int | None = None,
+    *,
+    dtype: str = "float64",
 ) -> Hierarchy:
-    """Load an amrstitch .npz (see the module docstring) up to max_level."""
+    """Load an amrstitch .npz (see the module docstring) up to max_level, stored as dtype
+    ('float64' or 'float32')."""
     p = Path(path)
+    dtype = value_dtype(p, dtype)
     m = _read_members(p)
     fmt = str(_get(p, m, "format", "U", 0))
     if fmt != FORMAT:
@@ -209,7 +226,7 @@ def read_npz(
         lev = int(levels[b])
         lo, hi = boxes[b, 0], boxes[b, 1]
         shape = tuple(int(v) for v in hi - lo + 1)
-        arr = values[offsets[b] : offsets[b + 1]].reshape(shape, order="F")
+        arr = as_values(values[offsets[b] : offsets[b + 1]], dtype).reshape(shape, order="F")
         out.append((lev, tuple(int(v) for v in lo), tuple(int(v) for v in hi), arr))
     return build(
         out,
@@ -221,4 +238,5 @@ def read_npz(
         field=name,
         fields=fields,
         time=time,
+        dtype=dtype,
     )

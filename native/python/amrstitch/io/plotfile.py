@@ -42,12 +42,14 @@ from ._common import (
     MAX_INDEX,
     MAX_LEVELS,
     Lines,
+    as_values,
     box_str,
     build,
     choose_field,
     fail,
     file_size,
     reader,
+    value_dtype,
     where,
 )
 
@@ -392,7 +394,9 @@ class _FabReader:
                 raise fail(path, f"cannot open: {e.strerror or e}") from None
         return self.handles[path], self.sizes[path]
 
-    def read(self, lev: PlotfileLevel, b: int, comp: int, source: str) -> np.ndarray:
+    def read(
+        self, lev: PlotfileLevel, b: int, comp: int, source: str, dtype: str = "float64"
+    ) -> np.ndarray:
         lo, hi = lev.boxes[b]
         at = where(source, lev.level, b, lo, hi)
         path = lev.cell_h.parent / lev.files[b]
@@ -430,7 +434,7 @@ class _FabReader:
             raise fail(at, f"{path.name}: short read ({raw.size} of {ncells} values)")
         block = raw.reshape(shape, order="F")
         s = tuple(slice(int(a), int(b) + 1) for a, b in zip(lo - flo, hi - flo, strict=True))
-        out = np.asarray(block[s], dtype=np.float64)
+        out = as_values(block[s], dtype)
         exact_box = lev.nghost == 0 and np.array_equal(flo, lo) and np.array_equal(fhi, hi)
         if exact_box and lev.mins is not None and lev.maxs is not None:
             _check_min_max(at, path.name, out, lev.mins[b, comp], lev.maxs[b, comp])
@@ -482,11 +486,17 @@ def _check_geometry(header: PlotfileHeader, source: str) -> None:
 
 @reader
 def read_plotfile(
-    path: str | os.PathLike, field: str | int | None = None, max_level: int | None = None
+    path: str | os.PathLike,
+    field: str | int | None = None,
+    max_level: int | None = None,
+    *,
+    dtype: str = "float64",
 ) -> Hierarchy:
-    """Load one field of a plotfile (folder or its Header) up to max_level."""
+    """Load one field of a plotfile (folder or its Header) up to max_level, stored as
+    dtype ('float64' or 'float32'; a float32 plotfile's values are then kept as they are)."""
     header = read_header(path, max_level)
     source = str(header.path)
+    dtype = value_dtype(source, dtype)
     comp = choose_field(source, header.fields, field)
     dx0 = header.dx[0]
     _check_geometry(header, source)
@@ -505,7 +515,7 @@ def read_plotfile(
     try:
         for lev in header.levels:
             for b in range(len(lev.boxes)):
-                data = reader.read(lev, b, comp, source)
+                data = reader.read(lev, b, comp, source, dtype)
                 boxes.append((lev.level, tuple(lev.boxes[b, 0]), tuple(lev.boxes[b, 1]), data))
     finally:
         reader.close()
@@ -519,6 +529,7 @@ def read_plotfile(
         field=header.fields[comp],
         fields=header.fields,
         time=header.time,
+        dtype=dtype,
     )
 
 
