@@ -17,7 +17,8 @@ from .properties import KEY_FIELDS, KEY_PATH
 def _loader(coll: bpy.types.Collection):  # noqa: ANN202
     s = coll.amr
     max_level = None if s.max_level < 0 else s.max_level
-    return lambda name: dataset.hierarchy(coll[KEY_PATH], name or None, max_level)
+    dtype = s.value_storage.lower()  # the renders' cache entry: loaded once
+    return lambda name: dataset.hierarchy(coll[KEY_PATH], name or None, max_level, dtype)
 
 
 def _choose(coll: bpy.types.Collection, force: bool) -> tuple | None:

@@ -22,6 +22,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--field", default="", help="field to render")
     p.add_argument("--max-level", type=int, default=-1, help="finest level (-1: all)")
+    cli_options.add_storage_option(p, default=None)  # None: the .blend's
     p.add_argument("--size", type=int, nargs=2, metavar=("W", "H"), help="image size")
     # Left open, an option keeps what the .blend holds (None: not given).
     cli_options.add_quality_options(
@@ -77,6 +78,8 @@ def _apply(args: argparse.Namespace, scene: bpy.types.Scene) -> None:
             setattr(level, attr, value)
     if args.check_watertight:
         s.check_watertight = True
+    if args.dtype:
+        s.value_storage = args.dtype.upper()
 
 
 def _apply_size(args: argparse.Namespace, scene: bpy.types.Scene) -> None:

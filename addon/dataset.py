@@ -29,14 +29,18 @@ def dataset_name(path: str) -> str:
     return Path(path).name or "AMR"
 
 
-def hierarchy(path: str, field: str | None = None, max_level: int | None = None) -> object:
-    """The loaded amrstitch.Hierarchy (cached by path, field and max_level)."""
-    return _cache.hierarchy(resolve(path), field or None, max_level)
+def hierarchy(
+    path: str, field: str | None = None, max_level: int | None = None, dtype: str = "float64"
+) -> object:
+    """The loaded amrstitch.Hierarchy (cached by path, field, max_level and dtype)."""
+    return _cache.hierarchy(resolve(path), field or None, max_level, dtype)
 
 
-def mesh(path: str, field: str | None = None, max_level: int | None = None) -> object:
+def mesh(
+    path: str, field: str | None = None, max_level: int | None = None, dtype: str = "float64"
+) -> object:
     """The amrstitch.Mesh of the cached hierarchy (built once, then reused)."""
-    return _cache.mesh(resolve(path), field or None, max_level)
+    return _cache.mesh(resolve(path), field or None, max_level, dtype)
 
 
 def cache() -> StepCache:
@@ -44,7 +48,7 @@ def cache() -> StepCache:
 
 
 def cache_info() -> dict:
-    """What is cached, for tests and the UI: {(path, field, max_level): has_mesh}."""
+    """What is cached, for tests and the UI: {(path, field, max_level, dtype): has_mesh}."""
     return _cache.keys()
 
 

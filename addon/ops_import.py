@@ -4,14 +4,14 @@ import math
 
 import bpy
 import numpy as np
-from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ImportHelper
 
 from amrstitch import defaults
 from amrstitch.layout import read_layout
 
 from . import boxes, dataset, framing, panels_table, series_steps, transfer
-from .properties import KEY_FIELD, KEY_FIELDS, KEY_PATH, KEY_TIME
+from .properties import KEY_FIELD, KEY_FIELDS, KEY_PATH, KEY_TIME, VALUE_STORAGE_ITEMS
 
 
 def build_dataset(
@@ -132,6 +132,12 @@ class IMPORT_SCENE_OT_amr_hierarchy(bpy.types.Operator, ImportHelper):
     max_level: IntProperty(
         name="Max Level", description="Finest level to load (-1: all)", default=-1, min=-1
     )
+    value_storage: EnumProperty(
+        name="Value Storage",
+        description="How the values are kept in memory once loaded",
+        items=VALUE_STORAGE_ITEMS,
+        default="FLOAT64",
+    )
     sequence: BoolProperty(
         name="Time Series",
         description="Import the numbered siblings too (plotfile folders, fort.qNNNN, .npz) "
@@ -167,6 +173,7 @@ class IMPORT_SCENE_OT_amr_hierarchy(bpy.types.Operator, ImportHelper):
             return {"CANCELLED"}
         coll = build_dataset(context, layout, path, field, self.scale)
         coll.amr.max_level = self.max_level
+        coll.amr.value_storage = self.value_storage
         coll.amr.field_auto = not self.field and not layout.field_ranges
         series_steps.bind(coll, steps, times, context.scene.frame_start)
         coll.amr_series.shown = index

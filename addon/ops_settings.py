@@ -36,7 +36,8 @@ class AMR_OT_reset_range(render_job.DatasetOperator, bpy.types.Operator):
             auto_defaults.apply_value_defaults(coll, force=True)
             if self.mode == "MINMAX":
                 max_level = None if s.max_level < 0 else s.max_level
-                h = dataset.hierarchy(coll[KEY_PATH], s.field or None, max_level)
+                dtype = s.value_storage.lower()
+                h = dataset.hierarchy(coll[KEY_PATH], s.field or None, max_level, dtype)
                 vmin, vmax = h.value_range
                 if vmin < vmax:
                     s.value_min, s.value_max = vmin, vmax

@@ -37,7 +37,7 @@ def _export_steps(coll, snap, tf, folder, export) -> tuple[str, int, int, list]:
         step = series_steps.step_index(coll, frame)
         if step not in reports:
             path = series_steps.resolve_step(coll, step)
-            h = dataset.hierarchy(path, snap.field, snap.max_level)
+            h = dataset.hierarchy(path, snap.field, snap.max_level, snap.dtype)
             reports[step] = export(h, tf, f"{stem}_step{step:04d}.vdb", path)
         _link_or_copy(str(reports[step].path), f"{stem}_{frame:04d}.vdb")
     return f"{stem}_{first:04d}.vdb", first, last, list(reports.values())
@@ -67,7 +67,7 @@ def send_to_volume(
     weights = snap.level_opacity
 
     def export(h, tf, path, data_path):  # noqa: ANN001, ANN202
-        mesh = dataset.mesh(data_path, snap.field, snap.max_level)
+        mesh = dataset.mesh(data_path, snap.field, snap.max_level, snap.dtype)
         return volume_export.export_vdb(
             h, tf, path, mesh=mesh, voxel_size=voxel_size, memory_budget=memory_budget,
             level_opacity=weights[: h.num_levels],
@@ -75,7 +75,7 @@ def send_to_volume(
 
     name = f"{coll.name} Volume"
     vol = bpy.data.volumes.get(name) or bpy.data.volumes.new(name)
-    h = dataset.hierarchy(snap.path, snap.field, snap.max_level)
+    h = dataset.hierarchy(snap.path, snap.field, snap.max_level, snap.dtype)
     if sequence and len(series_steps.step_paths(coll)) > 1:
         path, first, last, reports = _export_steps(coll, snap, tf, folder, export)
         vol.is_sequence = True

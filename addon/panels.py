@@ -104,6 +104,7 @@ class VIEW3D_PT_amr_quality(_AMRPanel, bpy.types.Panel):
         layout.prop(s, "min_cell_pixels")
         layout.prop(s, "check_watertight")
         layout.prop(s, "max_level")
+        layout.prop(s, "value_storage")
 
 
 class VIEW3D_PT_amr_render(_AMRPanel, bpy.types.Panel):

@@ -23,6 +23,17 @@ KEY_FIELD = "amr_field"
 KEY_FIELDS = "amr_fields"
 KEY_TIME = "amr_time"
 
+# amrstitch.load's dtype, as the dataset's and the import dialog's enum.
+VALUE_STORAGE_ITEMS = (
+    ("FLOAT64", "Float64", "Double precision, as most files hold them"),
+    (
+        "FLOAT32",
+        "Float32",
+        "Half the values' memory: renders the values rounded to float32 (a float32 "
+        "file's values exactly)",
+    ),
+)
+
 
 def _show_boxes_update(self: "AMRLevelSettings", _context: bpy.types.Context) -> None:
     if self.collection is not None:
@@ -149,6 +160,12 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
         description="Finest level to load and render (-1: all)",
         default=-1,
         min=-1,
+    )
+    value_storage: EnumProperty(
+        name="Value Storage",
+        description="How the loaded values are kept in memory",
+        items=VALUE_STORAGE_ITEMS,
+        default="FLOAT64",
     )
     value_min: FloatProperty(
         name="Min", description="Value mapped to the ramp's left end", update=_range_update

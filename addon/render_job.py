@@ -32,6 +32,7 @@ class RenderSnapshot:
     samples_per_cell: int
     mapping: str
     integration: str = "samples"
+    dtype: str = "float64"  # the value storage (amrstitch.load's dtype)
     min_cell_pixels: float = 0.0
     check_watertight: bool = False
     background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)  # premultiplied
@@ -127,6 +128,7 @@ def snapshot(
         samples_per_cell=s.samples_per_cell,
         mapping=s.mapping.lower(),
         integration=s.integration.lower(),
+        dtype=s.value_storage.lower(),
         min_cell_pixels=s.min_cell_pixels,
         check_watertight=s.check_watertight,
         frame=frame,
@@ -153,11 +155,11 @@ def passes(snap: RenderSnapshot, control: object, **limits: object) -> Iterator[
     the depth-correct box overlay."""
     import amrstitch
 
-    mesh = dataset.mesh(snap.path, snap.field, snap.max_level)
+    mesh = dataset.mesh(snap.path, snap.field, snap.max_level, snap.dtype)
     cam = amrstitch.Camera.from_matrices(snap.view, snap.projection, snap.width, snap.height)
     unit = snap.extra.get("tf_unit", 1.0)  # the slab thickness the table's alpha is for
     tf = amrstitch.TransferFunction(snap.rgba, snap.vmin, snap.vmax, snap.value_scale, unit)
-    num_levels = dataset.hierarchy(snap.path, snap.field, snap.max_level).num_levels
+    num_levels = dataset.hierarchy(snap.path, snap.field, snap.max_level, snap.dtype).num_levels
     yield from amrstitch.render(
         mesh,
         cam,

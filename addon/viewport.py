@@ -15,7 +15,7 @@ from .worker import RenderWorker
 
 _FIELDS = ("path", "field", "max_level", "view", "projection", "width", "height", "rgba",
            "vmin", "vmax", "value_scale", "level_opacity", "level_saturation", "order",
-           "samples_per_cell", "mapping", "integration", "min_cell_pixels",
+           "samples_per_cell", "mapping", "integration", "dtype", "min_cell_pixels",
            "background")  # fmt: skip
 
 

@@ -32,7 +32,8 @@ class RenderWorker:
         try:
             # One pass per level of this step (a series' steps may differ).
             snap = self.snap
-            self.num_passes = dataset.hierarchy(snap.path, snap.field, snap.max_level).num_levels
+            h = dataset.hierarchy(snap.path, snap.field, snap.max_level, snap.dtype)
+            self.num_passes = h.num_levels
             for rendered in render_job.passes(self.snap, self.control):
                 if self.control.cancelled:
                     break  # a pass that ended after cancel may be incomplete

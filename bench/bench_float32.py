@@ -32,11 +32,12 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
+from bench_production import load_scene, save_scene  # noqa: E402
+
 import amrstitch  # noqa: E402
 
 import common  # noqa: E402
 import generated  # noqa: E402
-from bench_production import load_scene, save_scene  # noqa: E402
 
 ROWS = [("float64", "float64"), ("float64", "float32"), ("float32", "float32")]
 

@@ -34,6 +34,11 @@ RESULT["lod"] = bpy.context.scene.amr.dataset.amr.min_cell_pixels
 RESULT["rc_pre"] = cli.amr_render([ARGS["tmp"] + "/scene.blend", "--out", ARGS["tmp"] + "/pre",
                                    "--size", "32", "24", "--integration", "preintegrated"])
 RESULT["pre"] = bpy.context.scene.amr.dataset.amr.integration
+RESULT["rc_f32"] = cli.amr_render([ARGS["tmp"] + "/scene.blend", "--out", ARGS["tmp"] + "/f32",
+                                   "--size", "32", "24", "--dtype", "float32"])
+RESULT["f32"] = bpy.context.scene.amr.dataset.amr.value_storage
+cached = importlib.import_module(ADDON + ".addon.dataset").cache_info()
+RESULT["f32_cached"] = sorted({k[3] for k in cached})
 job = importlib.import_module(ADDON + ".addon.render_job")
 RESULT["reports"] = [job.watertight_report(u) for u in ([0, 0, 0], [0, 2, 0], [None, None], [])]
 """
@@ -67,6 +72,11 @@ def test_blender_cli_command_renders_data_and_blend(tmp_path):
     samples = images(tmp_path / "blend")["fort_q0000.exr"]
     assert pre.shape == samples.shape and np.isfinite(pre).all()
     assert 1e-6 < np.abs(pre - samples).max() < 0.01  # 4 pieces against 4 samples: close
+    # Float32 storage: the option reaches the dataset and the cache (the image is held to
+    # the rounded values' in tests/test_render_float32.py); here it is close to float64's.
+    assert r["rc_f32"] == 0 and r["f32"] == "FLOAT32" and "float32" in r["f32_cached"]
+    f32 = images(tmp_path / "f32")["fort_q0000.exr"]
+    assert np.abs(f32 - samples).max() < 1e-4
     ok, cracked, off, empty = r["reports"]
     assert ok[0] == "INFO" and "0, 0, 0" in ok[1]
     assert cracked[0] == "WARNING" and "0, 2, 0" in cracked[1]

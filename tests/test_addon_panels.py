@@ -74,8 +74,9 @@ def test_panels_draw_with_valid_properties_operators_and_icons():
     for prop in ("dataset", "field", "value_min_text", "value_max_text", "value_scale", "density",
                  "colormap", "style", "background", "transparent", "legend",
                  "opacity", "saturation", "show_boxes", "samples_per_cell", "mapping",
-                 "integration", "order", "output_dir", "film_transparent", "frame_start",
-                 "frames_per_step", "mapping", "time_start", "time_per_frame"):  # fmt: skip
+                 "integration", "value_storage", "order", "output_dir", "film_transparent",
+                 "frame_start", "frames_per_step", "mapping", "time_start",
+                 "time_per_frame"):  # fmt: skip
         assert ("prop", prop) in drawn, prop
     assert ("ramp", "color_ramp") in drawn
     assert ("operator", "amr.render") in drawn and ("operator", "amr.reset_range") in drawn

@@ -24,6 +24,7 @@ s.samples_per_cell, s.mapping, s.order, s.density = 5, "LINEAR", "BOTTOM_UP", 2.
 s.check_watertight = True
 s.min_cell_pixels = 0.75
 s.integration = "PREINTEGRATED"
+s.value_storage = "FLOAT32"
 s.levels[0].opacity, s.levels[1].saturation = 0.25, 0.4
 s.levels[1].show_boxes = False
 RESULT["hidden_now"] = [c.hide_viewport for c in coll.children]
@@ -36,7 +37,7 @@ RESULT["reloaded"] = {
     "name": coll.name, "field": s.field, "range": [s.value_min, s.value_max],
     "scale": s.value_scale,
     "quality": [s.samples_per_cell, s.mapping, s.order, s.density, s.check_watertight,
-                s.min_cell_pixels, s.integration],
+                s.min_cell_pixels, s.integration, s.value_storage],
     "weights": [[lv.opacity, lv.saturation, lv.show_boxes] for lv in s.levels],
     "hidden": [c.hide_viewport for c in coll.children],
     "ramp": [[e.position, list(e.color)] for e in s.ramp.color_ramp.elements],
@@ -65,7 +66,9 @@ def test_settings_saved_in_blend(tmp_path):
     assert back["field"] == "energy" and back["max_level"] == 1
     assert back["range"] == [0.5, 7.0] and back["scale"] == "LOG"
     # all differ from the defaults
-    assert back["quality"] == [5, "LINEAR", "BOTTOM_UP", 2.5, True, 0.75, "PREINTEGRATED"]
+    assert back["quality"] == [
+        5, "LINEAR", "BOTTOM_UP", 2.5, True, 0.75, "PREINTEGRATED", "FLOAT32"
+    ]  # fmt: skip
     assert back["weights"] == [[0.25, 1.0, True], [1.0, back["weights"][1][1], False]]
     assert abs(back["weights"][1][1] - 0.4) < 1e-6
     assert back["hidden"] == [False, True]

@@ -198,3 +198,36 @@ def test_shared_data_float32_against_float64(path):
     exact = _passes(h64, v)[-1]
     loss = float(np.abs(got.image - exact.image).max())
     assert loss < 1e-4, loss
+
+
+def _many_boxes(n0: int = 64, side: int = 16) -> amrstitch.Hierarchy:
+    """One level of (n0 / side)^3 boxes, float64 values."""
+    rng = np.random.default_rng(5)
+    boxes = []
+    for lo in np.ndindex(*(n0 // side,) * 3):
+        lo = tuple(side * v for v in lo)
+        hi = tuple(v + side - 1 for v in lo)
+        boxes.append((0, lo, hi, rng.random((side,) * 3)))
+    return amrstitch.Hierarchy.from_arrays((0, 0, 0), 1.0 / n0, [], boxes)
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_plotfile_boxes_are_read_as_they_are_stored(tmp_path, dtype):
+    """The reader hands the core one box at a time (a generator), so the arrays it
+    allocates at once stay far below the data's size, and the values are allocated
+    once for the header's cell count (no growth, no spare capacity)."""
+    import tracemalloc
+
+    h = _many_boxes()
+    path = write_plotfile(h, tmp_path / "plt", dtype="<f8")
+    data_bytes = 8 * h.num_cells  # 2.1 MB in 64 boxes of 32 kB
+    tracemalloc.start()
+    try:
+        loaded = amrstitch.load(path, dtype=dtype)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert loaded.num_cells == h.num_cells
+    assert peak < data_bytes / 4, (peak, data_bytes)
+    other = amrstitch.load(path, dtype="float32" if dtype == "float64" else "float64")
+    assert abs(loaded.memory_bytes - other.memory_bytes) == 4 * h.num_cells

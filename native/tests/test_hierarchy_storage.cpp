@@ -49,7 +49,8 @@ TEST(ValueStorage, Float32RoundsToNearestAndReadsBackAsThatDouble) {
         const float f = static_cast<float>(v[i]);
         // Round to nearest: no float lies closer to v[i].
         const float up = std::nextafter(f, INFINITY), down = std::nextafter(f, -INFINITY);
-        EXPECT_LE(std::abs(static_cast<double>(f) - v[i]), std::abs(static_cast<double>(up) - v[i]));
+        EXPECT_LE(std::abs(static_cast<double>(f) - v[i]),
+                  std::abs(static_cast<double>(up) - v[i]));
         EXPECT_LE(std::abs(static_cast<double>(f) - v[i]),
                   std::abs(static_cast<double>(down) - v[i]));
         EXPECT_EQ(h->value(i), static_cast<double>(f));

@@ -92,12 +92,12 @@ def add_overlay_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_storage_option(p: argparse.ArgumentParser) -> None:
+def add_storage_option(p: argparse.ArgumentParser, default: str | None = "float64") -> None:
     """How the loaded values are stored (amrstitch.load's dtype)."""
     p.add_argument(
         "--dtype",
         choices=("float64", "float32"),
-        default="float64",
+        default=default,
         help="value storage: float32 halves the values' memory and renders the "
         "float32-rounded values exactly (bench/PRODUCTION.md)",
     )

@@ -8,7 +8,7 @@ A series is the set of siblings of one file that differ only in their number:
 
 Discovery only lists the folder; it reads no file. ``step_time`` reads one step's time
 from its header (plotfile Header, fort.t, the npz's ``time`` member). ``StepCache``
-loads steps on demand, keyed by (path, field, max_level), bounded by memory, and
+loads steps on demand, keyed by (path, field, max_level, dtype), bounded by memory, and
 reloads a step whose files changed on disk (size or modification time).
 """
 
@@ -275,17 +275,26 @@ class StepCache:
             return sum(e.nbytes for e in {id(e): e for e in self._entries.values()}.values())
 
     def hierarchy(
-        self, path: str | os.PathLike, field: str | None = None, max_level: int | None = None
+        self,
+        path: str | os.PathLike,
+        field: str | None = None,
+        max_level: int | None = None,
+        dtype: str = "float64",
     ) -> Hierarchy:
-        """The step's Hierarchy, loaded on first use or when its files changed."""
-        return self._entry(path, field, max_level).hierarchy
+        """The step's Hierarchy stored as dtype (load()'s), loaded on first use or when
+        its files changed."""
+        return self._entry(path, field, max_level, dtype).hierarchy
 
     def mesh(
-        self, path: str | os.PathLike, field: str | None = None, max_level: int | None = None
+        self,
+        path: str | os.PathLike,
+        field: str | None = None,
+        max_level: int | None = None,
+        dtype: str = "float64",
     ) -> Mesh:
         """The step's Mesh (built once per loaded hierarchy)."""
         with self._lock:
-            entry = self._entry(path, field, max_level)
+            entry = self._entry(path, field, max_level, dtype)
             if entry.mesh is None:
                 entry.mesh = Mesh(entry.hierarchy)
                 self._evict()
@@ -297,7 +306,7 @@ class StepCache:
         p = str(canonical_path(path))
         level = None if max_level is None else int(max_level)
         with self._lock:
-            for (kp, _field, kl), entry in self._entries.items():
+            for (kp, _field, kl, _dtype), entry in self._entries.items():
                 if kp == p and kl == level and entry.signature == signature(p):
                     return entry.hierarchy
             sig = signature(p)
@@ -314,12 +323,13 @@ class StepCache:
         return outline
 
     def keys(self) -> dict[tuple, bool]:
-        """{(path, field, max_level): mesh built} for every cached step, oldest first."""
+        """{(path, field, max_level, dtype): mesh built} for every cached step, oldest
+        first."""
         with self._lock:
             return {k: e.mesh is not None for k, e in self._entries.items()}
 
     def invalidate(self, path: str | os.PathLike | None = None) -> int:
-        """Forget one step (every field and max_level of it) or, without a path, all.
+        """Forget one step (every field, max_level and dtype of it) or, without a path, all.
         Returns the number of keys dropped."""
         with self._lock:
             if path is None:
@@ -335,9 +345,11 @@ class StepCache:
                 del self._entries[k]
             return len(drop)
 
-    def _entry(self, path: str | os.PathLike, field: str | None, max_level: int | None) -> _Entry:
+    def _entry(
+        self, path: str | os.PathLike, field: str | None, max_level: int | None, dtype: str
+    ) -> _Entry:
         p = str(canonical_path(path))
-        key = (p, field or None, None if max_level is None else int(max_level))
+        key = (p, field or None, None if max_level is None else int(max_level), dtype)
         with self._lock:
             sig = signature(p)
             entry = self._entries.get(key)
@@ -347,11 +359,11 @@ class StepCache:
             if entry is None:
                 if not sig:
                     raise HierarchyError(f"{p}: no such file or folder")
-                entry = _Entry(sig, load(p, field=key[1], max_level=key[2]))
+                entry = _Entry(sig, load(p, field=key[1], max_level=key[2], dtype=dtype))
                 self.loads += 1
                 self._entries[key] = entry
                 # The default field answers for that field by name too (one entry).
-                self._entries.setdefault((p, entry.hierarchy.field, key[2]), entry)
+                self._entries.setdefault((p, entry.hierarchy.field, key[2], dtype), entry)
             self._entries.move_to_end(key)
             self._evict(keep=entry)
             return entry

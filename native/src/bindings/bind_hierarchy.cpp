@@ -106,11 +106,12 @@ void add_array(HierarchyBuilder& builder, int level, const IndexBox& box, const 
 }
 
 std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::object& dx0,
-                                       const std::vector<double>& ratios, const py::list& boxes,
+                                       const std::vector<double>& ratios, const py::iterable& boxes,
                                        const py::object& domain, const std::string& source,
                                        const std::string& field,
                                        const std::vector<std::string>& fields, double time,
-                                       const py::object& frame_corner, const std::string& dtype) {
+                                       const py::object& frame_corner, const std::string& dtype,
+                                       const py::object& cells) {
     const ValueStorage storage = value_storage(dtype, source);
     HierarchyInfo info;
     info.source = source;
@@ -128,6 +129,7 @@ std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::objec
     if (!frame_corner.is_none()) {
         builder.set_frame_corner(index3(frame_corner, source + ": frame_corner"));
     }
+    if (!cells.is_none()) builder.reserve(cells.cast<size_t>());
     std::vector<int> per_level;
     for (const py::handle& item : boxes) {
         if (!py::isinstance<py::sequence>(item) || py::len(item) != 4) {
@@ -208,7 +210,7 @@ NaN values mean "no data" (rendered transparent); infinities are rejected.
                     py::arg("domain") = py::none(), py::arg("source") = "<arrays>",
                     py::arg("field") = "value", py::arg("fields") = std::vector<std::string>{},
                     py::arg("time") = 0.0, py::arg("frame_corner") = py::none(),
-                    py::arg("dtype") = "float64",
+                    py::arg("dtype") = "float64", py::arg("cells") = py::none(),
                     "Build from a list of (level, lo, hi, array); lo/hi are inclusive indices "
                     "of the level, array has shape (nx, ny, nz), x first. domain is the "
                     "physical domain (lo, hi) in level-0 indices (default: bounding box of "
@@ -218,7 +220,10 @@ NaN values mean "no data" (rendered transparent); infinities are rejected.
                     "dtype: 'float64' (default) or 'float32', how the values are stored; "
                     "float32 halves their memory, rounding float64 data to float32 (a value "
                     "beyond float32's range is an error), and renders exactly what a float64 "
-                    "hierarchy of the rounded values renders.")
+                    "hierarchy of the rounded values renders. boxes may be any iterable (a "
+                    "generator that reads each box as it is asked for keeps one box's array "
+                    "alive at a time); cells, when given, is their total number of cells, so "
+                    "the values are allocated once.")
         .def_property_readonly("num_levels", &Hierarchy::num_levels)
         .def_property_readonly("ratios",
                                [](const Hierarchy& h) {

@@ -1,5 +1,6 @@
 #include "core/hierarchy.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -171,6 +172,16 @@ void HierarchyBuilder::copy_box(int level, const IndexBox& box, const T* data,
                 out32[at + i] = static_cast<float>(x);
             }
         }
+}
+
+void HierarchyBuilder::reserve(size_t cells) {
+    // Bounded like a box (add_box refuses more than 2^40 cells in one).
+    cells = std::min(cells, size_t(1) << 40);
+    if (h_->storage_ == ValueStorage::Float32) {
+        h_->values32_.reserve(cells);
+    } else {
+        h_->values_.reserve(cells);
+    }
 }
 
 void HierarchyBuilder::add_box(int level, const IndexBox& box, const double* data,

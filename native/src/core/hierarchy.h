@@ -140,6 +140,9 @@ class HierarchyBuilder {
     // naming the box (rounding it would turn it into an infinity).
     void add_box(int level, const IndexBox& box, const double* data, const Index3& strides);
     void add_box(int level, const IndexBox& box, const float* data, const Index3& strides);
+    // Allocates room for `cells` values at once (a hint: more may follow), so the storage
+    // neither grows by copying nor keeps unused capacity.
+    void reserve(size_t cells);
 
     // Put frame position 0 at the low corner of level-0 cell `lo0` instead of the
     // domain's: a part of a larger hierarchy (a brick) then computes in the same frame as

@@ -15,14 +15,23 @@ holding the region's rows are read. Other formats are loaded whole and cut
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from .._core import Hierarchy
 from ..io import detect_format, load
-from ..io._common import as_values, build, choose_field, fail, file_size, value_dtype, where
+from ..io._common import (
+    as_values,
+    build,
+    cells_hint,
+    choose_field,
+    fail,
+    file_size,
+    value_dtype,
+    where,
+)
 from ..io.plotfile import (
     PlotfileHeader,
     PlotfileLevel,
@@ -140,7 +149,7 @@ class _PartReader:
         lo: np.ndarray,
         hi: np.ndarray,
         source: str,
-        dtype: str = "float64",
+        storage: str = "float64",
     ) -> np.ndarray:
         blo, bhi = lev.boxes[b]
         at = where(source, lev.level, b, blo, bhi)
@@ -168,7 +177,7 @@ class _PartReader:
                 shape=(nx, ny, nz),
                 order="F",
             )
-            part = np.array(as_values(field[x, y, z], dtype))
+            part = np.array(as_values(field[x, y, z], storage))
         except OSError as e:
             raise fail(at, f"cannot read {path.name}: {e.strerror or e}") from None
         del field
@@ -193,35 +202,40 @@ def read_plotfile_region(
     _check_geometry(header, source)
     layout = plotfile_layout(header)
     scale = _scale(header.ratios, len(header.levels))
-    items = []
+    parts = []  # per level meeting the region: (level, kept boxes, their cut lo and hi)
+    for lev in header.levels:
+        keep, lo, hi = _cut(lev.boxes, region, scale[lev.level])
+        if len(keep) == 0:
+            break  # properly nested: no finer box can meet the region either
+        parts.append((lev, keep, lo, hi))
     reader = _PartReader()
-    try:
-        for lev in header.levels:
-            keep, lo, hi = _cut(lev.boxes, region, scale[lev.level])
-            if len(keep) == 0:
-                break  # properly nested: no finer box can meet the region either
+    if not parts:
+        return None, reader.bytes_read
+
+    def items() -> Iterator[tuple]:  # read as the core copies them: one part alive at a time
+        for lev, keep, lo, hi in parts:
             for b, blo, bhi in zip(keep, lo, hi, strict=True):
                 data = reader.read(lev, int(b), comp, blo, bhi, source, dtype)
-                items.append(
-                    (lev.level, tuple(int(v) for v in blo), tuple(int(v) for v in bhi), data)
-                )
+                yield (lev.level, tuple(int(v) for v in blo), tuple(int(v) for v in bhi), data)
+
+    try:
+        h = build(
+            items(),
+            origin=layout.origin,
+            dx0=layout.dx0,
+            ratios=header.ratios,
+            domain=(region.lo, region.hi),
+            frame_corner=tuple(layout.domain[0]),  # the whole's frame: bit-identical geometry
+            source=source,
+            field=header.fields[comp],
+            fields=header.fields,
+            time=header.time,
+            dtype=dtype,
+            num_levels=len(parts),
+            cells=cells_hint([np.stack([lo, hi], axis=1) for _, _, lo, hi in parts]),
+        )
     finally:
         reader.close()
-    if not items:
-        return None, reader.bytes_read
-    h = build(
-        items,
-        origin=layout.origin,
-        dx0=layout.dx0,
-        ratios=header.ratios,
-        domain=(region.lo, region.hi),
-        frame_corner=tuple(layout.domain[0]),  # the whole's frame: bit-identical geometry
-        source=source,
-        field=header.fields[comp],
-        fields=header.fields,
-        time=header.time,
-        dtype=dtype,
-    )
     return h, reader.bytes_read
 
 

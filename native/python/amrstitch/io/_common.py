@@ -6,7 +6,7 @@ import functools
 import os
 import stat
 import zlib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 from tokenize import TokenError
 from typing import TypeVar
@@ -185,6 +185,13 @@ def as_values(data: np.ndarray, dtype: str) -> np.ndarray:
     return np.asarray(data, dtype=np.float64)
 
 
+def cells_hint(boxes: Iterable[np.ndarray]) -> int | None:
+    """The cells of (n, 2, 3) inclusive lo/hi box arrays, for build()'s cells; None when
+    absurd (the core refuses such boxes with a message naming them)."""
+    total = sum(float(np.prod(b[:, 1] - b[:, 0] + 1.0, axis=1).sum()) for b in boxes)
+    return int(total) if 0 <= total < 2.0**40 else None
+
+
 F = TypeVar("F", bound=Callable)
 
 
@@ -220,7 +227,7 @@ def reader(fn: F) -> F:
 
 
 def build(
-    boxes: list[tuple[int, tuple[int, ...], tuple[int, ...], np.ndarray]],
+    boxes: Iterable[tuple[int, tuple[int, ...], tuple[int, ...], np.ndarray]],
     *,
     origin: Sequence[float],
     dx0: Sequence[float],
@@ -232,20 +239,32 @@ def build(
     time: float,
     frame_corner: Sequence[int] | None = None,
     dtype: str = "float64",
+    num_levels: int | None = None,
+    cells: int | None = None,
 ) -> Hierarchy:
     """Validate and build the Hierarchy (the C++ core checks everything else).
 
+    boxes: a list; or, given num_levels (how many levels they span), any iterable, such
+    as a generator that reads each box when the core asks for it, so one box's array is
+    alive at a time instead of all of them beside the hierarchy. cells: their total
+    number of cells, when known, so the values are allocated once.
     frame_corner: see Hierarchy.from_arrays (a brick of a larger hierarchy).
     dtype: the value storage, 'float64' or 'float32' (see Hierarchy.from_arrays).
 
     Numbers are range-checked here, so a corrupt header gives a HierarchyError naming
     the file, level and box rather than an OverflowError or a pybind11 cast error."""
-    checked = []
-    for b, (lev, lo, hi, arr) in enumerate(boxes):
-        level = _checked_int(source, f"box {b}: level", lev, 0, MAX_LEVELS - 1)
-        at = where(source, level, b)
-        checked.append((level, _index3(at, "lo", lo), _index3(at, "hi", hi), arr))
-    nlev = 1 + max((b[0] for b in checked), default=0)
+
+    def checked_boxes() -> Iterator[tuple]:
+        for b, (lev, lo, hi, arr) in enumerate(boxes):
+            level = _checked_int(source, f"box {b}: level", lev, 0, MAX_LEVELS - 1)
+            at = where(source, level, b)
+            yield (level, _index3(at, "lo", lo), _index3(at, "hi", hi), arr)
+
+    if num_levels is None:
+        checked: Iterable[tuple] = list(checked_boxes())
+        nlev = 1 + max((b[0] for b in checked), default=0)
+    else:
+        checked, nlev = checked_boxes(), int(num_levels)
     rat = [
         _checked_int(source, f"level {i}: refinement ratio", r, 2, MAX_RATIO)
         for i, r in enumerate(list(ratios)[: nlev - 1])
@@ -269,6 +288,7 @@ def build(
         if frame_corner is None
         else _index3(source, "frame corner", frame_corner),
         dtype=value_dtype(source, dtype),
+        cells=None if cells is None else int(cells),
     )
 
 

@@ -260,7 +260,7 @@ def _read_binary(
     grids: list[ClawGrid],
     comp: int | None,
     max_level: int | None,
-    dtype: str,
+    storage: str,
 ) -> None:
     dtype = np.dtype("<f4" if info.format == "binary32" else "<f8")
     g = info.nghost
@@ -283,7 +283,7 @@ def _read_binary(
                 inner = block[:, g : shape[1] - g, g : shape[2] - g, g : shape[3] - g]
                 sel = inner if comp is None else inner[comp]
                 # A copy: the memory map is closed below.
-                gr.data = np.array(as_values(sel, dtype))
+                gr.data = np.array(as_values(sel, storage))
             off += count
     finally:
         del mm

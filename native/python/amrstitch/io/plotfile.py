@@ -28,7 +28,7 @@ from __future__ import annotations
 import bisect
 import os
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import BinaryIO
@@ -45,6 +45,7 @@ from ._common import (
     as_values,
     box_str,
     build,
+    cells_hint,
     choose_field,
     fail,
     file_size,
@@ -395,7 +396,7 @@ class _FabReader:
         return self.handles[path], self.sizes[path]
 
     def read(
-        self, lev: PlotfileLevel, b: int, comp: int, source: str, dtype: str = "float64"
+        self, lev: PlotfileLevel, b: int, comp: int, source: str, storage: str = "float64"
     ) -> np.ndarray:
         lo, hi = lev.boxes[b]
         at = where(source, lev.level, b, lo, hi)
@@ -434,7 +435,7 @@ class _FabReader:
             raise fail(at, f"{path.name}: short read ({raw.size} of {ncells} values)")
         block = raw.reshape(shape, order="F")
         s = tuple(slice(int(a), int(b) + 1) for a, b in zip(lo - flo, hi - flo, strict=True))
-        out = as_values(block[s], dtype)
+        out = as_values(block[s], storage)
         exact_box = lev.nghost == 0 and np.array_equal(flo, lo) and np.array_equal(fhi, hi)
         if exact_box and lev.mins is not None and lev.maxs is not None:
             _check_min_max(at, path.name, out, lev.mins[b, comp], lev.maxs[b, comp])
@@ -510,27 +511,31 @@ def read_plotfile(
             )
     dom_lo, dom_hi = header.domains[0]
     origin = [header.prob_lo[a] - dom_lo[a] * dx0[a] for a in range(3)]
-    boxes = []
     reader = _FabReader()
-    try:
+
+    def boxes() -> Iterator[tuple]:  # read as the core copies them: one box alive at a time
         for lev in header.levels:
             for b in range(len(lev.boxes)):
                 data = reader.read(lev, b, comp, source, dtype)
-                boxes.append((lev.level, tuple(lev.boxes[b, 0]), tuple(lev.boxes[b, 1]), data))
+                yield (lev.level, tuple(lev.boxes[b, 0]), tuple(lev.boxes[b, 1]), data)
+
+    try:
+        return build(
+            boxes(),
+            origin=origin,
+            dx0=dx0,
+            ratios=header.ratios,
+            domain=(dom_lo, dom_hi),
+            source=source,
+            field=header.fields[comp],
+            fields=header.fields,
+            time=header.time,
+            dtype=dtype,
+            num_levels=len(header.levels),
+            cells=cells_hint([lev.boxes for lev in header.levels]),
+        )
     finally:
         reader.close()
-    return build(
-        boxes,
-        origin=origin,
-        dx0=dx0,
-        ratios=header.ratios,
-        domain=(dom_lo, dom_hi),
-        source=source,
-        field=header.fields[comp],
-        fields=header.fields,
-        time=header.time,
-        dtype=dtype,
-    )
 
 
 # --------------------------------------------------------------------------- writing
