@@ -12,6 +12,8 @@ Each row reports the hierarchy's and the mesh's bytes, the peak RSS of the proce
 its start (VmHWM - VmRSS after imports: the readers' buffers included), load, mesh and
 render seconds (median of interleaved runs in the child), the RMSE and max error against
 the analytic truth (common.truth_image), and the max difference from the default's image.
+Then, for the speed comparison, both storages of the float64 file in one process, their
+final passes rendered alternately (common.interleaved_times): median and fastest.
 
     PYTHONPATH=native/python .venv/bin/python bench/bench_float32.py [--cases gen_3.7M gen_40M]
 
@@ -80,12 +82,26 @@ def run_child(plotfile: Path, dtype: str, scene: Path, args, image: Path) -> dic
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
+def interleaved(plotfile: Path, view, tf, args) -> dict[str, list[float]]:  # noqa: ANN001
+    """Final-pass seconds of both storages, rendered alternately in this process."""
+    cam = view.camera()
+    meshes = {
+        dt: amrstitch.Mesh(amrstitch.load(plotfile, dtype=dt)) for dt in ("float64", "float32")
+    }
+    fns = {
+        dt: (lambda m=m: amrstitch.render_image(m, cam, tf, threads=args.threads))
+        for dt, m in meshes.items()
+    }
+    return common.interleaved_times(fns, args.timing_runs)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--cases", nargs="+", default=["gen_3.7M", "gen_40M"])
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--timing-runs", type=int, default=7, help="interleaved renders per storage")
     ap.add_argument("--out", default=str(common.RESULTS / "bench_float32.txt"))
     ap.add_argument("--child", nargs=6, help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -99,6 +115,7 @@ def main() -> None:
         "case      file     storage  hier MB  mesh MB  peak MB  load s  mesh s  render s"
         "  RMSE truth  max truth  max vs f64",
     ]
+    timing = []
     with tempfile.TemporaryDirectory() as tmp_dir:
         tmp = Path(tmp_dir)
         for name in args.cases:
@@ -130,6 +147,14 @@ def main() -> None:
                 )
                 print(row, flush=True)
                 lines.append(row)
+            timing.append((name, interleaved(files["float64"], view, tf, args)))
+    lines.append(
+        f"interleaved final passes, one process, float64 file, {args.timing_runs} runs each"
+    )
+    lines.append("case      storage  median s    min s")
+    for name, times in timing:
+        for storage, ts in times.items():
+            lines.append(f"{name:<9} {storage:<8} {statistics.median(ts):8.3f} {min(ts):8.3f}")
     text = "\n".join(lines) + "\n"
     print(text, end="")
     Path(args.out).write_text(text)
