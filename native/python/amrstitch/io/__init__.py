@@ -8,7 +8,9 @@ Formats:
 Every reader reads only the chosen field (default: the file's first field; for AMRClaw
 component 0, which is density in the Euler examples) and only levels <= max_level, and
 raises amrstitch.HierarchyError naming the file (and level and box) on bad input. The
-returned Hierarchy reports what it holds in ``memory_bytes``.
+returned Hierarchy reports what it holds in ``memory_bytes``. ``dtype="float32"`` stores
+the values in half the memory (see ``load``). Plotfiles are read box by box as the core
+copies them, so only one box's array is alive beside the hierarchy.
 """
 
 from __future__ import annotations
