@@ -8,7 +8,8 @@ bench_production's oblique view and transfer function) in a fresh process per ro
 - float64 file, float32 storage (each value rounded);
 - float32 file, float32 storage (the file's values as they are).
 
-Each row reports the hierarchy's and the mesh's bytes, the peak RSS of the process above
+Each row reports the hierarchy's, the mesh's and its dual blocks' bytes (the blocks are
+built on the first render), the peak RSS of the process above
 its start (VmHWM - VmRSS after imports: the readers' buffers included), load, mesh and
 render seconds (median of interleaved runs in the child), the RMSE and max error against
 the analytic truth (common.truth_image), and the max difference from the default's image.
@@ -65,6 +66,7 @@ def child(plotfile: str, dtype: str, scene: str, threads: int, runs: int, image:
             {
                 "hierarchy_mb": h.memory_bytes / 1e6,
                 "mesh_mb": mesh.memory_bytes / 1e6,
+                "blocks_mb": mesh.dual_block_bytes / 1e6,
                 "peak_mb": (common.proc_status_kb("VmHWM") - base) / 1024,
                 "load_s": t1 - t0,
                 "mesh_s": t2 - t1,
@@ -112,7 +114,7 @@ def main() -> None:
     lines = [
         f"# bench on commit {common.measured_commit()}, {args.size}^2, final pass, "
         f"threads={args.threads}, render median of {args.runs} runs, one process per row",
-        "case      file     storage  hier MB  mesh MB  peak MB  load s  mesh s  render s"
+        "case      file     storage  hier MB  mesh MB  blocks MB  peak MB  load s  mesh s  render s"
         "  RMSE truth  max truth  max vs f64",
     ]
     timing = []
@@ -141,7 +143,8 @@ def main() -> None:
                 rmse, mx = common.errors(img, truth)
                 row = (
                     f"{name:<9} {file_dtype:<8} {storage:<8} {r['hierarchy_mb']:8.1f}"
-                    f" {r['mesh_mb']:8.1f} {r['peak_mb']:8.0f} {r['load_s']:7.2f}"
+                    f" {r['mesh_mb']:8.1f} {r['blocks_mb']:10.1f} {r['peak_mb']:8.0f}"
+                    f" {r['load_s']:7.2f}"
                     f" {r['mesh_s']:7.2f} {r['render_s']:9.3f}  {rmse:10.3e} {mx:10.3e}"
                     f"  {float(np.abs(img - first).max()):10.2e}"
                 )

@@ -197,8 +197,8 @@ MUTATIONS = [
     Mutation(
         "block_stride",
         "region_march.cpp",
-        "return make_march(h, b.level, b.cubes, values, b.cubes.lo, b.cubes.extent(0) + 1,",
-        "return make_march(h, b.level, b.cubes, values, b.cubes.lo, b.cubes.extent(0),",
+        "return make_march(h, b.level, b.cubes, blocks.data(b), b.cubes.lo, b.cubes.extent(0) + 1,",
+        "return make_march(h, b.level, b.cubes, blocks.data(b), b.cubes.lo, b.cubes.extent(0),",
         "off by one: a dual block's corner values read with the cube count as row stride",
     ),
     # --- segments and sampling ---

@@ -111,6 +111,11 @@ def test_float32_storage_halves_the_values_memory():
     assert h32.num_cells == h.num_cells
     lo32, hi32 = h32.value_range
     assert (lo32, hi32) == tuple(float(np.float32(x)) for x in h.value_range)
+    # The dual blocks gather their corner values in the hierarchy's storage too (the
+    # touching boxes have dual blocks, mixed_2_4 has none).
+    t = case_hierarchy("touching")
+    m64, m32 = amrstitch.Mesh(t), amrstitch.Mesh(_rebuild(t, "float32"))
+    assert m32.dual_block_bytes < m64.dual_block_bytes
 
 
 def test_values_beyond_float32_range_name_the_box():

@@ -27,7 +27,7 @@ const DualBlocks& Mesh::dual_blocks() const {
 
 size_t DualBlocks::memory_bytes() const {
     return blocks.capacity() * sizeof(DualBlock) + values.capacity() * sizeof(double) +
-           block_of_cell.capacity() * sizeof(uint32_t);
+           values32.capacity() * sizeof(float) + block_of_cell.capacity() * sizeof(uint32_t);
 }
 
 DualBlocks build_dual_blocks(const Mesh& mesh) {
@@ -67,7 +67,7 @@ DualBlocks build_dual_blocks(const Mesh& mesh) {
         }
         return true;
     };
-    size_t g0 = 0;
+    size_t g0 = 0, num_values = 0;
     while (g0 < e.size()) {
         size_t g1 = g0;
         while (g1 < e.size() && e[g1].level == e[g0].level && e[g1].removed_at == e[g0].removed_at)
@@ -92,7 +92,9 @@ DualBlocks build_dual_blocks(const Mesh& mesh) {
             blk.level = e[s].level;
             blk.removed_at = e[s].removed_at;
             blk.cubes = b;
-            blk.value_offset = out.values.size();
+            blk.value_offset = num_values;
+            num_values +=
+                static_cast<size_t>((b.extent(0) + 1) * (b.extent(1) + 1) * (b.extent(2) + 1));
             const uint32_t id = static_cast<uint32_t>(out.blocks.size());
             for (int64_t z = b.lo[2]; z <= b.hi[2]; ++z) {
                 for (int64_t y = b.lo[1]; y <= b.hi[1]; ++y) {
@@ -103,19 +105,34 @@ DualBlocks build_dual_blocks(const Mesh& mesh) {
                     }
                 }
             }
-            // Corner values: every lattice point of the block is a real cell of its level.
-            for (int64_t z = b.lo[2]; z <= b.hi[2] + 1; ++z) {
-                for (int64_t y = b.lo[1]; y <= b.hi[1] + 1; ++y) {
-                    for (int64_t x = b.lo[0]; x <= b.hi[0] + 1; ++x) {
-                        const CellRef r = h.find(blk.level, {x, y, z});
-                        if (!r.valid()) throw std::logic_error("dual block corner is no cell");
-                        out.values.push_back(h.value(r.value_index));
-                    }
-                }
-            }
             out.blocks.push_back(blk);
         }
         g0 = g1;
+    }
+    // Corner values, allocated once, in the hierarchy's storage (float32 values stay
+    // exact): every lattice point of a block is a real cell of its level.
+    const bool f32 = h.storage() == ValueStorage::Float32;
+    if (f32) {
+        out.values32.reserve(num_values);
+    } else {
+        out.values.reserve(num_values);
+    }
+    for (const DualBlock& blk : out.blocks) {
+        const IndexBox& b = blk.cubes;
+        for (int64_t z = b.lo[2]; z <= b.hi[2] + 1; ++z) {
+            for (int64_t y = b.lo[1]; y <= b.hi[1] + 1; ++y) {
+                for (int64_t x = b.lo[0]; x <= b.hi[0] + 1; ++x) {
+                    const CellRef r = h.find(blk.level, {x, y, z});
+                    if (!r.valid()) throw std::logic_error("dual block corner is no cell");
+                    const double v = h.value(r.value_index);
+                    if (f32) {
+                        out.values32.push_back(static_cast<float>(v));
+                    } else {
+                        out.values.push_back(v);
+                    }
+                }
+            }
+        }
     }
     return out;
 }

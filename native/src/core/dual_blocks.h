@@ -26,11 +26,22 @@ struct DualBlock {
 
 struct DualBlocks {
     std::vector<DualBlock> blocks;
+    // Corner values in the hierarchy's storage (they are its values, gathered): exactly
+    // one of the two is filled.
     std::vector<double> values;
+    std::vector<float> values32;
     std::vector<uint32_t> block_of_cell;  // per explicit cell: its block, or kNone
     static constexpr uint32_t kNone = 0xffffffffu;
 
-    const double* data(const DualBlock& b) const { return values.data() + b.value_offset; }
+    BoxValues data(const DualBlock& b) const {
+        BoxValues v;
+        if (values32.empty()) {
+            v.f64 = values.data() + b.value_offset;
+        } else {
+            v.f32 = values32.data() + b.value_offset;
+        }
+        return v;
+    }
     size_t memory_bytes() const;
 };
 

@@ -160,9 +160,7 @@ RegionMarch region_march(const Hierarchy& h, const RegularRegion& r) {
 
 RegionMarch block_march(const Hierarchy& h, const DualBlocks& blocks, const DualBlock& b) {
     // A block stores its own corner values: one more point than cubes along each axis.
-    BoxValues values;
-    values.f64 = blocks.data(b);
-    return make_march(h, b.level, b.cubes, values, b.cubes.lo, b.cubes.extent(0) + 1,
+    return make_march(h, b.level, b.cubes, blocks.data(b), b.cubes.lo, b.cubes.extent(0) + 1,
                       b.cubes.extent(1) + 1);
 }
 
