@@ -2,9 +2,13 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstdint>
+#include <memory>
 #include <random>
+#include <vector>
 
+#include "core/hierarchy.h"
 #include "core/index_box.h"
 #include "core/ray_cell.h"
 #include "core/trilinear.h"
@@ -79,6 +83,29 @@ inline Vec3 at(const Ray& r, double t) {
 inline double distance(const Vec3& a, const Vec3& b) {
     const double x = a[0] - b[0], y = a[1] - b[1], z = a[2] - b[2];
     return std::sqrt(x * x + y * y + z * z);
+}
+
+// Two levels (ratio 2): level 0 is 8^3 cells of size 1, level 1 refines the level-0
+// cells 2..5 (one cell of buffer to the boundary of level 0 on every side, as nesting
+// needs). The field is smooth, so every cell carries colour.
+inline std::shared_ptr<const Hierarchy> two_levels() {
+    HierarchyInfo info;
+    info.source = "<test>";
+    HierarchyBuilder b({0, 0, 0}, {1, 1, 1}, {2}, IndexBox{{0, 0, 0}, {7, 7, 7}}, info);
+    const auto fill = [&](int level, const IndexBox& box) {
+        const double dx = level == 0 ? 1.0 : 0.5;
+        std::vector<double> v;
+        for (int64_t k = box.lo[2]; k <= box.hi[2]; ++k)
+            for (int64_t j = box.lo[1]; j <= box.hi[1]; ++j)
+                for (int64_t i = box.lo[0]; i <= box.hi[0]; ++i) {
+                    const double x = (i + 0.5) * dx, y = (j + 0.5) * dx, z = (k + 0.5) * dx;
+                    v.push_back(1.0 + std::sin(0.7 * x) * std::cos(0.5 * y) + 0.1 * z);
+                }
+        b.add_box(level, box, v.data(), {1, box.extent(0), box.extent(0) * box.extent(1)});
+    };
+    fill(0, IndexBox{{0, 0, 0}, {7, 7, 7}});
+    fill(1, IndexBox{{4, 4, 4}, {11, 11, 11}});
+    return b.finish();
 }
 
 }  // namespace amrstitch::testing

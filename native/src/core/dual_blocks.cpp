@@ -1,6 +1,7 @@
 #include "core/dual_blocks.h"
 
 #include <algorithm>
+#include <array>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -9,11 +10,14 @@
 namespace amrstitch {
 namespace {
 
+// One DualHex cell, 24 bytes (a mesh holds millions): its cube relative to the level's
+// cube base as ExplicitCell stores it, which orders cubes of one level as the absolute
+// indices do.
 struct Entry {
-    int level;
     int32_t removed_at;
-    Index3 cube;
+    std::array<int32_t, 3> cube;
     uint32_t cell;
+    int16_t level;
     // Grouped by level and lifetime, then z, y, x: a block's first cube comes first.
     auto order() const { return std::make_tuple(level, removed_at, cube[2], cube[1], cube[0]); }
 };
@@ -39,18 +43,27 @@ DualBlocks build_dual_blocks(const Mesh& mesh) {
     for (size_t i = 0; i < cells.size(); ++i) {
         const ExplicitCell& c = cells[i];
         if (c.shape != CellShape::DualHex || c.split()) continue;
-        e.push_back({c.level, c.removed_at, mesh.cube_of(c), static_cast<uint32_t>(i)});
+        e.push_back({c.removed_at, c.cube, static_cast<uint32_t>(i), c.level});
     }
     std::sort(e.begin(), e.end(),
               [](const Entry& a, const Entry& b) { return a.order() < b.order(); });
     std::vector<char> used(e.size(), 0);
-    // The entry of a cube in the group [g0, g1), or -1.
+    // The absolute lattice cube of entry k (the group's level's base added back).
+    auto cube_at = [&](size_t k) { return mesh.cube_of(cells[e[k].cell]); };
+    // The entry of (absolute) cube q in the group [g0, g1), or -1.
     auto find = [&](size_t g0, size_t g1, const Index3& q) -> ptrdiff_t {
-        const Entry key{e[g0].level, e[g0].removed_at, q, 0};
+        const Index3 first = cube_at(g0);
+        std::array<int32_t, 3> rel;
+        for (int a = 0; a < 3; ++a) {
+            // Cubes of a level fit 32 bits relative to its base (mesh.h); q is at most one
+            // step beyond the group's cubes.
+            rel[a] = static_cast<int32_t>(q[a] - first[a] + e[g0].cube[static_cast<size_t>(a)]);
+        }
+        const Entry key{e[g0].removed_at, rel, 0, e[g0].level};
         auto it = std::lower_bound(
             e.begin() + static_cast<ptrdiff_t>(g0), e.begin() + static_cast<ptrdiff_t>(g1), key,
             [](const Entry& a, const Entry& b) { return a.order() < b.order(); });
-        if (it == e.begin() + static_cast<ptrdiff_t>(g1) || it->cube != q) return -1;
+        if (it == e.begin() + static_cast<ptrdiff_t>(g1) || it->cube != rel) return -1;
         return it - e.begin();
     };
     auto free_cube = [&](size_t g0, size_t g1, const Index3& q) {
@@ -74,7 +87,8 @@ DualBlocks build_dual_blocks(const Mesh& mesh) {
             ++g1;
         for (size_t s = g0; s < g1; ++s) {
             if (used[s]) continue;
-            IndexBox b{e[s].cube, e[s].cube};
+            const Index3 start = cube_at(s);
+            IndexBox b{start, start};
             while (free_cube(g0, g1, {b.hi[0] + 1, b.lo[1], b.lo[2]})) ++b.hi[0];
             for (;;) {
                 IndexBox row = b;

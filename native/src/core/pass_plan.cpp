@@ -126,7 +126,11 @@ PassPlan plan_pass(const Mesh& mesh, const DualBlocks& blocks, const Camera& cam
         it.hole_end = static_cast<uint32_t>(nholes);
     }
     plan.holes.resize(nholes);
-    plan.clear.resize(items.size());
+    // Regions and blocks come first (select_items): only they have transparency bits, and
+    // a slot per explicit cell would cost 24 bytes for each of millions.
+    size_t nmarched = 0;
+    while (nmarched < items.size() && items[nmarched].kind != kCell) ++nmarched;
+    plan.clear.resize(nmarched);
 
     // Screen bounds, and the transparent cubes of each region (parallel over chunks).
     const size_t chunk = 4096;
@@ -146,8 +150,9 @@ PassPlan plan_pass(const Mesh& mesh, const DualBlocks& blocks, const Camera& cam
                 it.x1 = was.x1;
                 it.y1 = was.y1;
                 it.culled = was.culled;
+                if (it.kind == kCell) continue;
                 plan.clear[k] = std::move(earlier->clear[e]);
-                if (it.kind == kCell || it.culled || !it.on_screen()) continue;
+                if (it.culled || !it.on_screen()) continue;
             } else if (it.kind == kCell) {
                 const CellCorners cc = mesh.corners(cells[it.index]);
                 if (!settings.check_watertight && sh.skip(cc.value.data())) {

@@ -61,7 +61,8 @@ struct PassPlan {
     // where that plan lacks it; empty without one.
     std::vector<uint32_t> earlier;
     std::vector<HoleInfo> holes;
-    std::vector<std::vector<uint64_t>> clear;  // per region or block item: transparent cubes
+    // Per region or block item (they come first in items): its transparent cubes.
+    std::vector<std::vector<uint64_t>> clear;
 };
 
 // Selects the pass's items, then (in parallel) their screen bounds and transparency.
