@@ -129,7 +129,10 @@ std::shared_ptr<Hierarchy> from_arrays(const py::object& origin, const py::objec
     if (!frame_corner.is_none()) {
         builder.set_frame_corner(index3(frame_corner, source + ": frame_corner"));
     }
-    if (!cells.is_none()) builder.reserve(cells.cast<size_t>());
+    if (!cells.is_none()) {
+        const auto n = cells.cast<int64_t>();  // a hint: nothing to reserve unless positive
+        if (n > 0) builder.reserve(static_cast<size_t>(n));
+    }
     std::vector<int> per_level;
     for (const py::handle& item : boxes) {
         if (!py::isinstance<py::sequence>(item) || py::len(item) != 4) {

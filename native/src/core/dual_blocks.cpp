@@ -125,7 +125,7 @@ DualBlocks build_dual_blocks(const Mesh& mesh) {
     }
     // Corner values, allocated once, in the hierarchy's storage (float32 values stay
     // exact): every lattice point of a block is a real cell of its level.
-    const bool f32 = h.storage() == ValueStorage::Float32;
+    const bool f32 = out.float32 = h.storage() == ValueStorage::Float32;
     if (f32) {
         out.values32.reserve(num_values);
     } else {

@@ -26,8 +26,9 @@ struct DualBlock {
 
 struct DualBlocks {
     std::vector<DualBlock> blocks;
-    // Corner values in the hierarchy's storage (they are its values, gathered): exactly
-    // one of the two is filled.
+    // Corner values in the hierarchy's storage (they are its values, gathered): values32
+    // with Float32 storage, values otherwise.
+    bool float32 = false;
     std::vector<double> values;
     std::vector<float> values32;
     std::vector<uint32_t> block_of_cell;  // per explicit cell: its block, or kNone
@@ -35,10 +36,10 @@ struct DualBlocks {
 
     BoxValues data(const DualBlock& b) const {
         BoxValues v;
-        if (values32.empty()) {
-            v.f64 = values.data() + b.value_offset;
-        } else {
+        if (float32) {
             v.f32 = values32.data() + b.value_offset;
+        } else {
+            v.f64 = values.data() + b.value_offset;
         }
         return v;
     }
