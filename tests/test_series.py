@@ -115,6 +115,23 @@ def test_cache_reloads_changed_files_and_stays_within_memory(plotfiles, tmp_path
     assert series.default_cache_bytes() > 1 << 20
 
 
+def test_cache_keeps_each_storage_apart(plotfiles):
+    # The same step as float64 and as float32: two entries, the float32 one smaller, and
+    # each asked for again is the one loaded (no reload).
+    cache = series.StepCache()
+    path = plotfiles / "plt00010"
+    h64 = cache.hierarchy(path)
+    h32 = cache.hierarchy(path, dtype="float32")
+    assert (h64.dtype, h32.dtype) == ("float64", "float32")
+    assert {k[3] for k in cache.keys()} == {"float32", "float64"}
+    assert h32.memory_bytes < h64.memory_bytes
+    assert cache.hierarchy(path, dtype="float32") is h32 and cache.hierarchy(path) is h64
+    cache.mesh(path, dtype="float32")
+    built = {k[3]: has_mesh for k, has_mesh in cache.keys().items()}
+    assert built == {"float32": True, "float64": False}
+    assert cache.loads == 2
+
+
 def test_hundred_step_series_discovers_and_reads_times_fast(tmp_path):
     h = small_hierarchy(0, 0.0, n=2)
     first = amrstitch.write_plotfile(h, tmp_path / "plt00000")
