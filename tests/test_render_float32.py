@@ -236,3 +236,28 @@ def test_plotfile_boxes_are_read_as_they_are_stored(tmp_path, dtype):
     assert peak < data_bytes / 4, (peak, data_bytes)
     other = amrstitch.load(path, dtype="float32" if dtype == "float64" else "float64")
     assert abs(loaded.memory_bytes - other.memory_bytes) == 4 * h.num_cells
+
+
+def test_boxes_from_a_generator_and_any_cells_hint():
+    """from_arrays takes any iterable of boxes; the cells hint only sizes the storage, so
+    a wrong one changes nothing but the allocation; a generator that fails midway gives
+    its own error, and a bad item is named."""
+    h = _many_boxes(16, 8)
+    items = [(0, tuple(lo), tuple(hi), h.data(0, b)) for b, (lo, hi) in enumerate(h.boxes(0))]
+    args = ((0, 0, 0), h.dx(0), [])
+    for dtype in ("float64", "float32"):
+        want = amrstitch.Hierarchy.from_arrays(*args, items, dtype=dtype)
+        for cells in (None, 0, -5, 1, h.num_cells, 10 * h.num_cells):
+            got = amrstitch.Hierarchy.from_arrays(*args, iter(items), dtype=dtype, cells=cells)
+            assert got.num_cells == want.num_cells and got.dtype == dtype
+            for b in range(len(items)):
+                np.testing.assert_array_equal(got.data(0, b), want.data(0, b))
+
+    def failing():
+        yield items[0]
+        raise amrstitch.HierarchyError("gen.npz: level 0 box 1: truncated")
+
+    with pytest.raises(amrstitch.HierarchyError, match="box 1: truncated"):
+        amrstitch.Hierarchy.from_arrays(*args, failing())
+    with pytest.raises(amrstitch.HierarchyError, match="each box is"):
+        amrstitch.Hierarchy.from_arrays(*args, (x for x in [items[0], "not a box"]))
