@@ -11,7 +11,7 @@ from bpy.props import (
     StringProperty,
 )
 
-from . import look
+from . import dataset, look
 from .path_props import BLEND_RELATIVE
 
 # No `from __future__ import annotations` here: bpy reads property annotations live.
@@ -86,6 +86,17 @@ def _range_update(self: "AMRDatasetSettings", _context: bpy.types.Context) -> No
 
 def _scale_update(self: "AMRDatasetSettings", _context: bpy.types.Context) -> None:
     self.scale_auto = False
+
+
+def _storage_update(self: "AMRDatasetSettings", _context: bpy.types.Context) -> None:
+    # The other storage is loaded on the next render: drop this dataset's cached steps
+    # now, so choosing float32 to save memory does not keep the float64 ones beside it.
+    from . import series_steps  # it imports this module
+
+    coll = self.id_data
+    if KEY_PATH in coll:
+        for path in series_steps.step_paths(coll):
+            dataset.clear_cache(path)
 
 
 def _number_text(name: str) -> tuple:
@@ -166,6 +177,7 @@ class AMRDatasetSettings(bpy.types.PropertyGroup):
         description="How the loaded values are kept in memory",
         items=VALUE_STORAGE_ITEMS,
         default="FLOAT64",
+        update=_storage_update,
     )
     value_min: FloatProperty(
         name="Min", description="Value mapped to the ramp's left end", update=_range_update

@@ -74,7 +74,8 @@ def test_blender_cli_command_renders_data_and_blend(tmp_path):
     assert 1e-6 < np.abs(pre - samples).max() < 0.01  # 4 pieces against 4 samples: close
     # Float32 storage: the option reaches the dataset and the cache (the image is held to
     # the rounded values' in tests/test_render_float32.py); here it is close to float64's.
-    assert r["rc_f32"] == 0 and r["f32"] == "FLOAT32" and "float32" in r["f32_cached"]
+    # Changing the storage drops the float64 steps the earlier renders cached.
+    assert r["rc_f32"] == 0 and r["f32"] == "FLOAT32" and r["f32_cached"] == ["float32"]
     f32 = images(tmp_path / "f32")["fort_q0000.exr"]
     assert np.abs(f32 - samples).max() < 1e-4
     ok, cracked, off, empty = r["reports"]

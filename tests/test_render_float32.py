@@ -261,3 +261,28 @@ def test_boxes_from_a_generator_and_any_cells_hint():
         amrstitch.Hierarchy.from_arrays(*args, failing())
     with pytest.raises(amrstitch.HierarchyError, match="each box is"):
         amrstitch.Hierarchy.from_arrays(*args, (x for x in [items[0], "not a box"]))
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_binary_amrclaw_grids_are_read_as_they_are_stored(tmp_path, dtype):
+    """A binary AMRClaw frame's grids are read from the memory map as the core copies
+    them (126 grids of frame 3, at most 8000 cells each): the arrays alive at once stay
+    far below the data's size, and the values equal the eager reader's."""
+    import tracemalloc
+
+    from amrstitch.io import read_amrclaw, read_amrclaw_grids, write_amrclaw
+
+    info, grids = read_amrclaw_grids(DATA / FRAME3, comp=None)
+    write_amrclaw(grids, tmp_path, 3, time=info.time, format="binary64")
+    tracemalloc.start()
+    try:
+        h = read_amrclaw(tmp_path / "fort.q0003", dtype=dtype)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    data_bytes = 8 * h.num_cells  # 2.0 MB
+    assert peak < data_bytes / 4, (peak, data_bytes)
+    assert h.dtype == dtype
+    _, eager = read_amrclaw_grids(tmp_path / "fort.q0003", comp=0)
+    for b, g in enumerate(g for g in eager if g.level == 2):
+        np.testing.assert_array_equal(h.data(1, b), g.data.astype(dtype))

@@ -9,8 +9,9 @@ Every reader reads only the chosen field (default: the file's first field; for A
 component 0, which is density in the Euler examples) and only levels <= max_level, and
 raises amrstitch.HierarchyError naming the file (and level and box) on bad input. The
 returned Hierarchy reports what it holds in ``memory_bytes``. ``dtype="float32"`` stores
-the values in half the memory (see ``load``). Plotfiles are read box by box as the core
-copies them, so only one box's array is alive beside the hierarchy.
+the values in half the memory (see ``load``). Plotfiles and binary AMRClaw frames are read
+box by box as the core copies them, so only one box's array is alive beside the
+hierarchy.
 """
 
 from __future__ import annotations

@@ -33,7 +33,7 @@ import math
 import mmap
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -254,14 +254,8 @@ def _parse_q_data(
     return grids
 
 
-def _read_binary(
-    bpath: Path,
-    info: FrameInfo,
-    grids: list[ClawGrid],
-    comp: int | None,
-    max_level: int | None,
-    storage: str,
-) -> None:
+def _binary_layout(bpath: Path, info: FrameInfo, grids: list[ClawGrid]) -> tuple:
+    """(dtype, per-grid shapes with ghosts, value counts) of fort.b, its size checked."""
     dtype = np.dtype("<f4" if info.format == "binary32" else "<f8")
     g = info.nghost
     shapes = [(info.meqn, *(n + 2 * g for n in gr.n)) for gr in grids]
@@ -274,6 +268,21 @@ def _read_binary(
             f"holds {size} bytes, but {len(grids)} grids of {info.meqn} {info.format} "
             f"values with {g} ghost cells need {need}",
         )
+    return dtype, shapes, counts
+
+
+def _binary_data(
+    bpath: Path,
+    info: FrameInfo,
+    grids: list[ClawGrid],
+    comp: int | None,
+    max_level: int | None,
+    storage: str,
+) -> Iterator[np.ndarray]:
+    """The data of each grid up to max_level, in file order, read from a memory map when
+    asked for (one grid's copy at a time)."""
+    dtype, shapes, counts = _binary_layout(bpath, info, grids)
+    g = info.nghost
     mm = np.memmap(bpath, dtype=dtype, mode="r")
     try:
         off = 0
@@ -282,11 +291,29 @@ def _read_binary(
                 block = mm[off : off + count].reshape(shape, order="F")
                 inner = block[:, g : shape[1] - g, g : shape[2] - g, g : shape[3] - g]
                 sel = inner if comp is None else inner[comp]
-                # A copy: the memory map is closed below.
-                gr.data = np.array(as_values(sel, storage))
+                yield np.array(as_values(sel, storage))  # a copy: the map is closed after
             off += count
     finally:
         del mm
+
+
+def _frame_grids(
+    path: str | os.PathLike, comp: int | None, max_level: int | None
+) -> tuple[FrameInfo, list[ClawGrid], Path | None]:
+    """fort.t, the grids of fort.q (with their data for ASCII frames) and, for binary
+    frames, the fort.b that holds their data (its size checked)."""
+    folder, frame = frame_paths(path)
+    info = read_fort_t(folder / f"fort.t{frame}")
+    qpath = folder / f"fort.q{frame}"
+    binary = info.format != "ascii"
+    grids = _parse_q(qpath, info, comp, max_level, binary)
+    if not binary:
+        return info, grids, None
+    bpath = folder / f"fort.b{frame}"
+    if not bpath.exists():
+        raise fail(bpath, f"not found (fort.t says the frame is {info.format})")
+    _binary_layout(bpath, info, grids)
+    return info, grids, bpath
 
 
 @reader
@@ -298,16 +325,12 @@ def read_amrclaw_grids(
 ) -> tuple[FrameInfo, list[ClawGrid]]:
     """The frame's fort.t info and its grids (all components when comp is None); binary
     float32 data stays float32 when dtype is 'float32'."""
-    folder, frame = frame_paths(path)
-    info = read_fort_t(folder / f"fort.t{frame}")
-    qpath = folder / f"fort.q{frame}"
-    binary = info.format != "ascii"
-    grids = _parse_q(qpath, info, comp, max_level, binary)
-    if binary:
-        bpath = folder / f"fort.b{frame}"
-        if not bpath.exists():
-            raise fail(bpath, f"not found (fort.t says the frame is {info.format})")
-        _read_binary(bpath, info, grids, comp, max_level, dtype)
+    info, grids, bpath = _frame_grids(path, comp, max_level)
+    if bpath is not None:
+        needed = [gr for gr in grids if max_level is None or gr.level - 1 <= max_level]
+        data = _binary_data(bpath, info, grids, comp, max_level, dtype)
+        for gr, values in zip(needed, data, strict=True):
+            gr.data = values
     return info, grids
 
 
@@ -411,7 +434,7 @@ def read_amrclaw(
     if isinstance(field, str) and re.fullmatch(r"q\d+", field) and field not in names:
         field = int(field[1:])
     comp = choose_field(path, names, field)
-    info, grids = read_amrclaw_grids(path, comp, max_level, dtype)
+    info, grids, bpath = _frame_grids(path, comp, max_level)
     source = str(folder / f"fort.q{frame}")
     levels = sorted({g.level for g in grids})
     if levels != list(range(1, len(levels) + 1)):
@@ -445,9 +468,15 @@ def read_amrclaw(
             raise fail(at, f"corner {_vec(g.lower)} is not on the level's cell lattice {_vec(idx)}")
         lo = lo.astype(np.int64)
         hi = lo + np.array(g.n) - 1
-        boxes.append((lev, tuple(int(v) for v in lo), tuple(int(v) for v in hi), g.data))
+        boxes.append((lev, tuple(int(v) for v in lo), tuple(int(v) for v in hi), g))
+    # Binary data is read as the core copies it: one grid's array alive at a time.
+    data = (
+        (g.data for _, _, _, g in boxes)
+        if bpath is None
+        else _binary_data(bpath, info, grids, comp, max_level, dtype)
+    )
     return build(
-        boxes,
+        ((lev, lo, hi, values) for (lev, lo, hi, _), values in zip(boxes, data, strict=True)),
         origin=lower,
         dx0=dx0,
         ratios=ratios,
@@ -457,6 +486,8 @@ def read_amrclaw(
         fields=names,
         time=info.time,
         dtype=dtype,
+        num_levels=len(levels) if max_level is None else min(len(levels), max_level + 1),
+        cells=sum(math.prod(g.n) for _, _, _, g in boxes),
     )
 
 
