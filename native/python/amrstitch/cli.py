@@ -188,17 +188,20 @@ def load_default_field(
     import amrstitch
     from amrstitch.layout import read_layout
 
+    def load(name: str) -> object:
+        return amrstitch.load(path, field=name, max_level=max_level, dtype=dtype)
+
     if field is not None:
-        return amrstitch.load(path, field=field, max_level=max_level, dtype=dtype)
+        return load(field)
     lay = read_layout(path, max_level)
     loaded: dict[str, object] = {}
 
     def value_range(name: str) -> tuple[float, float]:
-        loaded[name] = amrstitch.load(path, field=name, max_level=max_level, dtype=dtype)
+        loaded[name] = load(name)
         return loaded[name].value_range
 
     name = defaults.choose_field(lay.fields, lay.field_ranges, value_range)
-    return loaded.get(name) or amrstitch.load(path, field=name, max_level=max_level, dtype=dtype)
+    return loaded.get(name) or load(name)
 
 
 def default_camera(lo: np.ndarray, hi: np.ndarray, args: argparse.Namespace) -> object:

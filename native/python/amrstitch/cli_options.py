@@ -11,6 +11,7 @@ import argparse
 from collections.abc import Sequence
 
 from . import colormaps
+from .io._common import VALUE_DTYPES
 
 
 def add_value_options(p: argparse.ArgumentParser, source: str = "the data") -> None:
@@ -96,7 +97,7 @@ def add_storage_option(p: argparse.ArgumentParser, default: str | None = "float6
     """How the loaded values are stored (amrstitch.load's dtype)."""
     p.add_argument(
         "--dtype",
-        choices=("float64", "float32"),
+        choices=VALUE_DTYPES,
         default=default,
         help="value storage: float32 halves the values' memory and renders the "
         "float32-rounded values exactly (bench/PRODUCTION.md)",

@@ -254,8 +254,18 @@ def _parse_q_data(
     return grids
 
 
-def _binary_layout(bpath: Path, info: FrameInfo, grids: list[ClawGrid]) -> tuple:
-    """(dtype, per-grid shapes with ghosts, value counts) of fort.b, its size checked."""
+@dataclass(frozen=True)
+class _BinaryFile:
+    """A frame's fort.b: its reals and each grid's shape (ghosts included) and count."""
+
+    path: Path
+    dtype: np.dtype
+    shapes: list[tuple[int, ...]]
+    counts: list[int]
+
+
+def _binary_layout(bpath: Path, info: FrameInfo, grids: list[ClawGrid]) -> _BinaryFile:
+    """fort.b's layout, its size checked against the grids of fort.q."""
     dtype = np.dtype("<f4" if info.format == "binary32" else "<f8")
     g = info.nghost
     shapes = [(info.meqn, *(n + 2 * g for n in gr.n)) for gr in grids]
@@ -268,30 +278,29 @@ def _binary_layout(bpath: Path, info: FrameInfo, grids: list[ClawGrid]) -> tuple
             f"holds {size} bytes, but {len(grids)} grids of {info.meqn} {info.format} "
             f"values with {g} ghost cells need {need}",
         )
-    return dtype, shapes, counts
+    return _BinaryFile(bpath, dtype, shapes, counts)
 
 
 def _binary_data(
-    bpath: Path,
+    binary: _BinaryFile,
     info: FrameInfo,
     grids: list[ClawGrid],
     comp: int | None,
     max_level: int | None,
     storage: str,
-) -> Iterator[np.ndarray]:
-    """The data of each grid up to max_level, in file order, read from a memory map when
-    asked for (one grid's copy at a time)."""
-    dtype, shapes, counts = _binary_layout(bpath, info, grids)
+) -> Iterator[tuple[ClawGrid, np.ndarray]]:
+    """Each grid up to max_level with its data, in file order, read from a memory map
+    when asked for (one grid's copy at a time)."""
     g = info.nghost
-    mm = np.memmap(bpath, dtype=dtype, mode="r")
+    mm = np.memmap(binary.path, dtype=binary.dtype, mode="r")
     try:
         off = 0
-        for gr, shape, count in zip(grids, shapes, counts, strict=True):
+        for gr, shape, count in zip(grids, binary.shapes, binary.counts, strict=True):
             if max_level is None or gr.level - 1 <= max_level:
                 block = mm[off : off + count].reshape(shape, order="F")
                 inner = block[:, g : shape[1] - g, g : shape[2] - g, g : shape[3] - g]
                 sel = inner if comp is None else inner[comp]
-                yield np.array(as_values(sel, storage))  # a copy: the map is closed after
+                yield gr, np.array(as_values(sel, storage))  # a copy: the map is closed after
             off += count
     finally:
         del mm
@@ -299,7 +308,7 @@ def _binary_data(
 
 def _frame_grids(
     path: str | os.PathLike, comp: int | None, max_level: int | None
-) -> tuple[FrameInfo, list[ClawGrid], Path | None]:
+) -> tuple[FrameInfo, list[ClawGrid], _BinaryFile | None]:
     """fort.t, the grids of fort.q (with their data for ASCII frames) and, for binary
     frames, the fort.b that holds their data (its size checked)."""
     folder, frame = frame_paths(path)
@@ -312,8 +321,7 @@ def _frame_grids(
     bpath = folder / f"fort.b{frame}"
     if not bpath.exists():
         raise fail(bpath, f"not found (fort.t says the frame is {info.format})")
-    _binary_layout(bpath, info, grids)
-    return info, grids, bpath
+    return info, grids, _binary_layout(bpath, info, grids)
 
 
 @reader
@@ -325,11 +333,9 @@ def read_amrclaw_grids(
 ) -> tuple[FrameInfo, list[ClawGrid]]:
     """The frame's fort.t info and its grids (all components when comp is None); binary
     float32 data stays float32 when dtype is 'float32'."""
-    info, grids, bpath = _frame_grids(path, comp, max_level)
-    if bpath is not None:
-        needed = [gr for gr in grids if max_level is None or gr.level - 1 <= max_level]
-        data = _binary_data(bpath, info, grids, comp, max_level, dtype)
-        for gr, values in zip(needed, data, strict=True):
+    info, grids, binary = _frame_grids(path, comp, max_level)
+    if binary is not None:
+        for gr, values in _binary_data(binary, info, grids, comp, max_level, dtype):
             gr.data = values
     return info, grids
 
@@ -434,7 +440,7 @@ def read_amrclaw(
     if isinstance(field, str) and re.fullmatch(r"q\d+", field) and field not in names:
         field = int(field[1:])
     comp = choose_field(path, names, field)
-    info, grids, bpath = _frame_grids(path, comp, max_level)
+    info, grids, binary = _frame_grids(path, comp, max_level)
     source = str(folder / f"fort.q{frame}")
     levels = sorted({g.level for g in grids})
     if levels != list(range(1, len(levels) + 1)):
@@ -471,12 +477,12 @@ def read_amrclaw(
         boxes.append((lev, tuple(int(v) for v in lo), tuple(int(v) for v in hi), g))
     # Binary data is read as the core copies it: one grid's array alive at a time.
     data = (
-        (g.data for _, _, _, g in boxes)
-        if bpath is None
-        else _binary_data(bpath, info, grids, comp, max_level, dtype)
+        ((g, g.data) for _, _, _, g in boxes)
+        if binary is None
+        else _binary_data(binary, info, grids, comp, max_level, dtype)
     )
     return build(
-        ((lev, lo, hi, values) for (lev, lo, hi, _), values in zip(boxes, data, strict=True)),
+        ((lev, lo, hi, values) for (lev, lo, hi, _), (_, values) in zip(boxes, data, strict=True)),
         origin=lower,
         dx0=dx0,
         ratios=ratios,
