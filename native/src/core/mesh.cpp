@@ -53,6 +53,11 @@ Mesh::Mesh(std::shared_ptr<const Hierarchy> hierarchy, int max_level, int thread
     if (!hierarchy_) throw std::invalid_argument("Mesh: hierarchy must not be None");
     const int finest = hierarchy_->num_levels() - 1;
     max_level_ = (max_level < 0 || max_level > finest) ? finest : max_level;
+    if (max_level_ >= kMaxMeshLevels) {
+        throw HierarchyError(hierarchy_->source() + ": " + std::to_string(max_level_ + 1) +
+                             " levels; the mesh supports at most " +
+                             std::to_string(kMaxMeshLevels) + " (pass max_level to use fewer)");
+    }
     if (hierarchy_->num_cells() >= (size_t(1) << 31)) {
         throw HierarchyError(hierarchy_->source() +
                              ": more than 2^31 cells; vertex ids would overflow");
@@ -134,15 +139,20 @@ bool Mesh::representative(int l, const Index3& p, int& rep_level, CellRef& ref, 
     return false;
 }
 
-Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube, bool need_covered) const {
+Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube, bool need_covered, uint8_t own,
+                                CornerHints* hints) const {
     CubeCorners out;
     const Level& lev = hierarchy_->level(l);
     // A cube's corners mostly lie in one box of level l, the others in one of l - 1.
     int32_t hint = -1, hint_below = -1;
+    if (hints && hints->level == l) {
+        hint = hints->own;
+        hint_below = hints->below;
+    }
     for (size_t c = 0; c < 8; ++c) {
         const Index3 p = add(cube, kCornerOffset[c]);
         if (!lev.domain.contains(p)) return out;
-        out.ref[c] = hierarchy_->find(l, p, hint);
+        out.ref[c] = own >> c & 1 ? hierarchy_->find(l, p, hint) : CellRef{};
         out.level[c] = l;
         out.index[c] = p;
         if (out.ref[c].valid()) {
@@ -155,12 +165,9 @@ Mesh::CubeCorners Mesh::resolve(int l, const Index3& cube, bool need_covered) co
             }
         }
     }
+    if (hints) *hints = {l, hint, hint_below};
     out.valid = true;
     return out;
-}
-
-CellCorners Mesh::corners_of_cube(int l, const Index3& cube) const {
-    return corners_from(resolve(l, cube, false));
 }
 
 CellCorners Mesh::corners_from(const CubeCorners& r) const {
@@ -190,7 +197,11 @@ void Mesh::emit_shell_cube(int l, int b, const Index3& cube, ShellOut& out) cons
     if (!r.valid) return;
     ExplicitCell cell;
     relative_cube(l, cube, cell.cube);  // in range: the constructor checked the level's span
-    cell.level = static_cast<int16_t>(l);
+    cell.level = static_cast<int8_t>(l);
+    cell.own_corners = 0;
+    for (size_t c = 0; c < 8; ++c) {
+        if (r.level[c] == l) cell.own_corners |= static_cast<uint8_t>(1u << c);
+    }
     cell.removed_at = r.any_covered ? l + 1 : kForever;
     const CellCorners cc = corners_from(r);  // resolved once above
     cell.shape = shape_of(cc.vertex, r.all_real);
@@ -308,7 +319,13 @@ double Mesh::vertex_value(uint32_t v) const {
 }
 
 CellCorners Mesh::corners(const ExplicitCell& cell) const {
-    const CellCorners cube = corners_of_cube(cell.level, cube_of(cell));
+    CornerHints none;
+    return corners(cell, none);
+}
+
+CellCorners Mesh::corners(const ExplicitCell& cell, CornerHints& hints) const {
+    const CellCorners cube =
+        corners_from(resolve(cell.level, cube_of(cell), false, cell.own_corners, &hints));
     if (!cell.split()) return cube;
     CellCorners out;
     for (size_t k = 0; k < 4; ++k) {
@@ -540,9 +557,10 @@ double Mesh::volume() const {
     }
     // det J of a trilinear map has degree <= 2 per parameter: 2-point Gauss is exact.
     const double g[2] = {0.5 - 0.5 / std::sqrt(3.0), 0.5 + 0.5 / std::sqrt(3.0)};
+    CornerHints hints;
     for (const ExplicitCell& c : cells_) {
         if (c.removed_at != kForever) continue;
-        const CellCorners cc = corners(c);
+        const CellCorners cc = corners(c, hints);
         for (double w : g)
             for (double vv : g)
                 for (double u : g) v += 0.125 * trilinear_jacobian(cc.position, {u, vv, w}).det();
@@ -555,9 +573,10 @@ std::array<double, 2> Mesh::jacobian_range(bool boundary) const {
     const std::vector<double> g = boundary ? std::vector<double>{0.0, 0.25, 0.5, 0.75, 1.0}
                                            : std::vector<double>{0.5 - s, 0.5, 0.5 + s};
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    CornerHints hints;
     for (const ExplicitCell& c : cells_) {
         if (c.removed_at != kForever) continue;
-        const CellCorners cc = corners(c);
+        const CellCorners cc = corners(c, hints);
         const Vec3& dx = hierarchy_->level(c.level).dx;
         const double unit = dx[0] * dx[1] * dx[2];
         for (double w : g)

@@ -39,6 +39,8 @@
 namespace amrstitch {
 
 constexpr int kForever = 1 << 20;
+// ExplicitCell stores its level in 8 bits.
+constexpr int kMaxMeshLevels = 128;
 struct DualBlocks;
 
 enum class CellShape : uint8_t {
@@ -68,13 +70,18 @@ struct ExplicitCell {
     // Lattice cube (lower corner) of its level, relative to the level's cube base
     // (Mesh::cube_of adds it back), so 32 bits suffice wherever the level's boxes sit.
     std::array<int32_t, 3> cube{0, 0, 0};
-    int16_t level = 0;
+    int8_t level = 0;  // the mesh takes at most kMaxMeshLevels levels
+    // Bit c set: corner c is a cell of the cube's own level (the build found it). The
+    // others are looked up in coarser levels straight away, so that resolving a stitch
+    // cell's corners in every pass does not search its level for cells it lacks.
+    uint8_t own_corners = 0xff;
     CellShape shape = CellShape::DualHex;
     uint8_t face = 0;  // split pieces: the cube face (0..5) that is the piece's base
     int32_t removed_at = kForever;
     int32_t apex = -1;  // split pieces: index of the shared apex; corners 4..7 are the apex
     bool split() const { return apex >= 0; }
 };
+static_assert(sizeof(ExplicitCell) == 24, "millions of explicit cells: keep them small");
 
 struct CellCounts {
     size_t dual_hexahedra = 0;  // regular dual cells, implicit and explicit
@@ -105,6 +112,14 @@ class Mesh {
     Vec3 vertex_position(uint32_t v) const;
     double vertex_value(uint32_t v) const;
     CellCorners corners(const ExplicitCell& cell) const;
+    // The same, trying the boxes that held the previous cell's corners first: cells
+    // resolved one after another in mesh order are neighbours (the hints only speed up the
+    // search; a stale hint is checked and ignored).
+    struct CornerHints {
+        int level = -1;
+        int32_t own = -1, below = -1;  // boxes of `level` and of level - 1
+    };
+    CellCorners corners(const ExplicitCell& cell, CornerHints& hints) const;
 
     // Interpolated value at points of the mesh frame (Hierarchy::to_frame; NaN outside
     // every cell of the complete mesh). With `level`, also the level of the cell that
@@ -175,8 +190,10 @@ class Mesh {
     };
 
     // need_covered: also any_covered (the mesh build's removed_at; not for rendering).
-    CubeCorners resolve(int l, const Index3& cube, bool need_covered) const;
-    CellCorners corners_of_cube(int l, const Index3& cube) const;
+    // own: ExplicitCell::own_corners (0xff: search level l for every corner).
+    // hints: as corners(cell, hints), updated (null: none).
+    CubeCorners resolve(int l, const Index3& cube, bool need_covered, uint8_t own = 0xff,
+                        CornerHints* hints = nullptr) const;
     CellCorners corners_from(const CubeCorners& resolved) const;
     void build_level(int l, int threads);
     RegularRegion regular_region(int l, size_t b) const;

@@ -137,6 +137,7 @@ PassPlan plan_pass(const Mesh& mesh, const DualBlocks& blocks, const Camera& cam
     const size_t nchunks = (items.size() + chunk - 1) / chunk;
     parallel_for(nchunks, settings.threads, [&](size_t ci, int) {
         Vec3 pts[8];
+        Mesh::CornerHints hints;
         const size_t end = std::min(items.size(), (ci + 1) * chunk);
         for (size_t k = ci * chunk; k < end; ++k) {
             PassItem& it = items[k];
@@ -154,7 +155,7 @@ PassPlan plan_pass(const Mesh& mesh, const DualBlocks& blocks, const Camera& cam
                 plan.clear[k] = std::move(earlier->clear[e]);
                 if (it.culled || !it.on_screen()) continue;
             } else if (it.kind == kCell) {
-                const CellCorners cc = mesh.corners(cells[it.index]);
+                const CellCorners cc = mesh.corners(cells[it.index], hints);
                 if (!settings.check_watertight && sh.skip(cc.value.data())) {
                     it.culled = true;
                     continue;

@@ -141,7 +141,7 @@ void SegmentEmitter::march_piece(uint32_t pix, const Ray& ray, double a, double 
 
 void SegmentEmitter::emit_cell(const PassItem& it, const Shading& sh, const TileRays& tile, int x0,
                                int y0, int x1, int y1, SegmentSink& sink) {
-    const CellCorners cc = mesh_.corners(mesh_.explicit_cells()[it.index]);
+    const CellCorners cc = mesh_.corners(mesh_.explicit_cells()[it.index], hints_);
     const CellGeometry geo{cc.position.data(), cc.vertex.data()};
     const CellTriangles tris = triangulate_cell(geo, exact_faces_);
     const bool transparent = sh.skip(cc.value.data());

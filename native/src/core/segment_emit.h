@@ -52,6 +52,7 @@ class SegmentEmitter {
     Crossings crossings_;
     std::vector<std::pair<double, double>> cuts_;
     std::vector<const HoleInfo*> holes_;
+    Mesh::CornerHints hints_;  // of the last explicit cell, for the next one
 };
 
 }  // namespace amrstitch
