@@ -195,6 +195,20 @@ MUTATIONS = [
         "off by one: the region march stops one cube before the high bound",
     ),
     Mutation(
+        "group_exit_one_cube_late",
+        "region_march.cpp",
+        "edge[k] = step[k] > 0 ? std::min(g0 + kGroup - 1, R.chi[k]) : g0;",
+        "edge[k] = step[k] > 0 ? std::min(g0 + kGroup, R.chi[k]) : g0;",
+        "off by one: a transparent group's exit plane one cube late (its neighbour skipped)",
+    ),
+    Mutation(
+        "own_corner_7_looked_up_below",
+        "mesh.cpp",
+        "out.ref[c] = own >> c & 1 ? hierarchy_->find(l, p, hint) : CellRef{};",
+        "out.ref[c] = (own & 0x7f) >> c & 1 ? hierarchy_->find(l, p, hint) : CellRef{};",
+        "wrong corner: an explicit cell's corner 7 taken from the coarser level",
+    ),
+    Mutation(
         "block_stride",
         "region_march.cpp",
         "return make_march(h, b.level, b.cubes, blocks.data(b), b.cubes.lo, b.cubes.extent(0) + 1,",

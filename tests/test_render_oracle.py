@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import oracle
+import oracle_cases
 import pytest
 from oracle_cases import (
     FLOAT32,
@@ -22,6 +23,7 @@ from oracle_cases import (
     hierarchy,
     mesh,
     oracle_step,
+    pass_scene,
     transfer,
 )
 from test_camera import blender_like_projection
@@ -336,6 +338,58 @@ def test_shared_data_matches_oracle(v):
     diff, tol, r = compare(v)
     assert diff <= tol, (v.data, diff, tol)
     assert r.image[..., 3].max() > 0.05  # something is in view
+
+
+# Transparent space: alpha 0 over the lower part of the value range, so runs of
+# transparent cubes (skipped a group of 4^3 at a time, region_march.h) lie before, between
+# and behind opaque ones, as in a blast wave's quiet surroundings.
+WINDOW = [[0.2, 0.3, 1.0, 0.0], [0.2, 0.3, 1.0, 0.0], [1.0, 0.6, 0.1, 0.0], [1.0, 0.9, 0.3, 0.7]]
+
+
+@pytest.mark.parametrize("data", [FRAME3, "mixed_2_4", "deep"])
+def test_transparent_space_matches_oracle(data):
+    v = View(data)
+    h = hierarchy(data)
+    _, ext = oracle_cases.frame(h)
+    lo, hi = h.value_range
+    tf = amrstitch.TransferFunction(np.array(WINDOW), lo, hi, unit=ext / 8)
+    # A quarter of the usual oracle step: where a ray grazes the window's edge (alpha's
+    # kink) the oracle's own error estimate is too small at its usual step (frame 3:
+    # estimated 2e-5, off by 2.2e-4, 1.4e-6 at a quarter of the step).
+    ref = oracle.render(pass_scene(v), camera(v), tf, oracle_step(v) / 4)
+    r = amrstitch.render_image(
+        mesh(data), camera(v), tf, samples_per_cell=v.samples, mapping=v.mapping
+    )
+    tol = 4 * float(ref.error.max()) + FLOAT32
+    diff = float(np.abs(r.image - ref.image).max())
+    assert diff <= tol, (diff, tol)
+    assert r.image[..., 3].max() > 0.05  # something is in view
+    # Most of what the rays cross is transparent.
+    assert r.stats["shaded_crossings"] < 0.6 * r.stats["cell_crossings"]
+
+
+def _ball(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    return 2.0 - np.sqrt((x - 1.4) ** 2 + (y - 1.3) ** 2 + (z - 1.5) ** 2)
+
+
+def test_transparent_space_around_a_ball_matches_oracle():
+    # An opaque ball (refined at its centre) in transparent space: rays cross whole
+    # groups of transparent level-0 cubes and enter the ball right after one, where a
+    # group skipped one cube too far (or too short) changes the image.
+    h = build([(1, *scaled(2, (11, 10, 12), (17, 16, 18)))], [2], n0=28, field=_ball)
+    lo, hi = dual_domain(h)
+    c, ext = (lo + hi) / 2, float(np.max(hi - lo))
+    cam = amrstitch.Camera.look_at(c + np.array([1.3, -1.7, 1.1]) * ext, c, (0, 0, 1), 30.0, 32, 32)
+    vlo, vhi = h.value_range
+    tf = amrstitch.TransferFunction(np.array(WINDOW), vlo, vhi, unit=ext / 8)
+    scene = oracle.mesh_scene(h)
+    ref = oracle.render(scene, cam, tf, float(h.dx(0)[0]) / 48)
+    r = amrstitch.render_image(amrstitch.Mesh(h), cam, tf, samples_per_cell=32, mapping="exact")
+    tol = 4 * float(ref.error.max()) + FLOAT32
+    diff = float(np.abs(r.image - ref.image).max())
+    assert diff <= tol, (diff, tol)
+    assert r.image[..., 3].max() > 0.3
+    assert r.stats["shaded_crossings"] < 0.3 * r.stats["cell_crossings"]
 
 
 # --- ray ranges: depth limits and clip boxes ----------------------------------------------

@@ -1,7 +1,7 @@
 // Pass planning (core/pass_plan.h): the items come in select_items' order (regions, then
 // dual blocks, then explicit cells), only the marched items (regions and blocks) get
-// transparency bits, one per cube, and a later pass's plan takes the bits of the items it
-// shares with an earlier one.
+// transparency bits (one per cube and one per group of cubes), and a later pass's plan
+// takes the bits of the items it shares with an earlier one.
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -35,7 +35,7 @@ size_t check_plan(const PassPlan& plan, const Mesh& mesh, const DualBlocks& bloc
         if (it.culled || !it.on_screen()) continue;
         const IndexBox& cubes = it.kind == kRegion ? mesh.regular_regions()[it.index].cubes
                                                    : blocks.blocks[it.index].cubes;
-        EXPECT_EQ(plan.clear[k].size(), static_cast<size_t>((cubes.num_cells() + 63) / 64)) << k;
+        EXPECT_EQ(plan.clear[k].size(), transparency_words(cubes)) << k;
     }
     // One slot per marched item and none for the cells (millions in a large mesh).
     EXPECT_EQ(plan.clear.size(), marched);

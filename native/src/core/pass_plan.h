@@ -61,7 +61,8 @@ struct PassPlan {
     // where that plan lacks it; empty without one.
     std::vector<uint32_t> earlier;
     std::vector<HoleInfo> holes;
-    // Per region or block item (they come first in items): its transparent cubes.
+    // Per region or block item (they come first in items): its transparent cubes and
+    // groups of cubes (transparent_cubes in region_march.h).
     std::vector<std::vector<uint64_t>> clear;
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 namespace amrstitch {
 namespace {
@@ -20,23 +21,88 @@ inline void cube_corners(const T* d, int64_t sx, int64_t sxy, double* v) {
     v[7] = d[sxy + sx + 1];
 }
 
+size_t words(int64_t bits) { return static_cast<size_t>((bits + 63) / 64); }
+
+// Groups of kGroup^3 cubes along each axis of a cube range.
+Index3 group_extent(const IndexBox& cubes) {
+    Index3 g;
+    for (int k = 0; k < 3; ++k) g[k] = (cubes.extent(k) + kGroup - 1) >> kGroupShift;
+    return g;
+}
+
 template <typename T>
 void transparent_cubes_in(const RegionMarch& R, const T* data, const Shading& sh,
                           std::vector<uint64_t>& bits) {
     const IndexBox cubes{R.clo, R.chi};
-    bits.assign(static_cast<size_t>((cubes.num_cells() + 63) / 64), 0);
+    const size_t nwords = words(cubes.num_cells());
+    bits.assign(transparency_words(cubes), 0);
+    // Groups start transparent; any cube that is not clears its group's bit.
+    uint64_t* groups = bits.data() + nwords;
+    std::fill(groups, bits.data() + bits.size(), ~uint64_t{0});
     const int64_t sx = R.stride[1], sxy = R.stride[2];
     int64_t n = 0;
     double v[8];
     for (int64_t k = R.clo[2]; k <= R.chi[2]; ++k) {
         for (int64_t j = R.clo[1]; j <= R.chi[1]; ++j) {
             const T* d = data + (R.clo[0] - R.blo[0]) + sx * (j - R.blo[1]) + sxy * (k - R.blo[2]);
+            const int64_t grow = R.gstride[1] * ((j - R.clo[1]) >> kGroupShift) +
+                                 R.gstride[2] * ((k - R.clo[2]) >> kGroupShift);
             for (int64_t i = R.clo[0]; i <= R.chi[0]; ++i, ++d, ++n) {
                 cube_corners(d, sx, sxy, v);
-                if (sh.skip(v)) bits[static_cast<size_t>(n >> 6)] |= uint64_t{1} << (n & 63);
+                if (sh.skip(v)) {
+                    bits[static_cast<size_t>(n >> 6)] |= uint64_t{1} << (n & 63);
+                } else {
+                    const int64_t g = grow + ((i - R.clo[0]) >> kGroupShift);
+                    groups[g >> 6] &= ~(uint64_t{1} << (g & 63));
+                }
             }
         }
     }
+}
+
+inline bool bit(const uint64_t* bits, int64_t n) { return bits[n >> 6] >> (n & 63) & 1; }
+
+// The ray is in transparent cube c at t, inside a group of transparent cubes: moves it
+// to the cube after the group's exit plane, as the cube-by-cube march would get there
+// (each axis's planes crossed in t order; planes at equal t are crossed together, which
+// the march does by zero-length steps). False, changing nothing, where the exit is not
+// before b and cut1 or leaves the cubes: the march then steps as usual.
+inline bool skip_group(const Ray& ray, double b, const RegionMarch& R, const int* step, Index3& c,
+                       double* tn, double& t, Crossings& count) {
+    Index3 edge;  // last cube of the group along each axis, in the ray's direction
+    double tx = INFINITY;
+    int mx = -1;
+    for (int k = 0; k < 3; ++k) {
+        if (step[k] == 0) continue;
+        const int64_t g0 = R.clo[k] + (((c[k] - R.clo[k]) >> kGroupShift) << kGroupShift);
+        edge[k] = step[k] > 0 ? std::min(g0 + kGroup - 1, R.chi[k]) : g0;
+        // The plane the march's tn[k] would be in the edge cube: the same expression.
+        const double tk =
+            (R.coord(k, step[k] > 0 ? edge[k] + 1 : edge[k]) - ray.o[k]) * ray.invd[k];
+        if (tk < tx) {
+            tx = tk;
+            mx = k;
+        }
+    }
+    if (mx < 0 || !(tx > t && tx < b && tx < ray.cut1)) return false;
+    const int64_t next = edge[mx] + step[mx];
+    if (next < R.clo[mx] || next > R.chi[mx]) return false;
+    uint64_t entered = 0;  // cubes entered: one per plane crossed
+    for (int k = 0; k < 3; ++k) {
+        if (step[k] == 0 || k == mx) continue;
+        while (c[k] != edge[k] && tn[k] <= tx) {
+            c[k] += step[k];
+            tn[k] = (R.coord(k, step[k] > 0 ? c[k] + 1 : c[k]) - ray.o[k]) * ray.invd[k];
+            ++entered;
+        }
+    }
+    entered += static_cast<uint64_t>(std::abs(next - c[mx]));
+    c[mx] = next;
+    tn[mx] = (R.coord(mx, step[mx] > 0 ? next + 1 : next) - ray.o[mx]) * ray.invd[mx];
+    // The cubes left behind (the cube now entered is counted when the march leaves it).
+    count.all += entered;
+    t = tx;
+    return true;
 }
 
 template <typename T>
@@ -78,6 +144,18 @@ void march_region_in(const Ray& ray, double a, double b, const RegionMarch& R, c
     double t = a;
     double v[8];
     for (;;) {
+        if (R.group_clear && bit(R.clear, cube)) {
+            const int64_t g = ((c[0] - R.clo[0]) >> kGroupShift) +
+                              R.gstride[1] * ((c[1] - R.clo[1]) >> kGroupShift) +
+                              R.gstride[2] * ((c[2] - R.clo[2]) >> kGroupShift);
+            if (bit(R.group_clear, g) && skip_group(ray, b, R, step, c, tn, t, count)) {
+                base = (c[0] - R.blo[0]) + R.stride[1] * (c[1] - R.blo[1]) +
+                       R.stride[2] * (c[2] - R.blo[2]);
+                cube = (c[0] - R.clo[0]) + R.cstride[1] * (c[1] - R.clo[1]) +
+                       R.cstride[2] * (c[2] - R.clo[2]);
+                continue;
+            }
+        }
         const int m = tn[0] <= tn[1] ? (tn[0] <= tn[2] ? 0 : 2) : (tn[1] <= tn[2] ? 1 : 2);
         const double te = std::min(tn[m], b);
         // Cubes outside the ray's range are stepped over, not sampled: their crossings
@@ -120,6 +198,18 @@ void march_region(const Ray& ray, double a, double b, const RegionMarch& R, cons
     }
 }
 
+size_t transparency_words(const IndexBox& cubes) {
+    const Index3 g = group_extent(cubes);
+    return words(cubes.num_cells()) + words(g[0] * g[1] * g[2]);
+}
+
+void attach_transparency(RegionMarch& R, const std::vector<uint64_t>& bits) {
+    const IndexBox cubes{R.clo, R.chi};
+    AMRSTITCH_DCHECK(bits.size() == transparency_words(cubes));
+    R.clear = bits.data();
+    R.group_clear = bits.data() + words(cubes.num_cells());
+}
+
 bool all_set(const std::vector<uint64_t>& bits, int64_t n) {
     for (int64_t w = 0; w < n / 64; ++w) {
         if (bits[static_cast<size_t>(w)] != ~uint64_t{0}) return false;
@@ -139,6 +229,9 @@ RegionMarch make_march(const Hierarchy& h, int level, const IndexBox& cubes, Box
     rc.data = data.f64;
     rc.data32 = data.f32;
     rc.clear = nullptr;
+    rc.group_clear = nullptr;
+    const Index3 g = group_extent(cubes);
+    rc.gstride = {1, g[0], g[0] * g[1]};
     rc.blo = lo;
     rc.stride = {1, nx, nx * ny};
     rc.clo = cubes.lo;

@@ -86,7 +86,7 @@ void SegmentEmitter::emit_march(const PassItem& it, const std::vector<uint64_t>&
         rbox = lattice_box(h, b.level, b.cubes.lo, plus1(b.cubes.hi));
         rc = block_march(h, blocks_, b);
     }
-    rc.clear = clear.data();
+    attach_transparency(rc, clear);
     // Holes that can touch this tile's part of the region.
     holes_.clear();
     for (uint32_t j = it.hole_begin; j < it.hole_end; ++j) {
