@@ -4,6 +4,7 @@
 // as the cube-by-cube march gives them (the march with group bits detached).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <memory>
