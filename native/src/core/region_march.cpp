@@ -62,6 +62,25 @@ void transparent_cubes_in(const RegionMarch& R, const T* data, const Shading& sh
 
 inline bool bit(const uint64_t* bits, int64_t n) { return bits[n >> 6] >> (n & 63) & 1; }
 
+// Ray parameter of the plane by which the ray leaves cube c along axis k (step: the
+// ray's direction along k, +1 or -1): the one expression the march and the group skip
+// share, so a skip lands on the very t the march reaches.
+inline double exit_plane_t(const RegionMarch& R, const Ray& ray, int k, int64_t c, int step) {
+    return (R.coord(k, step > 0 ? c + 1 : c) - ray.o[k]) * ray.invd[k];
+}
+
+// Index of cube c in the data, in the cube bits and in the group bits.
+inline int64_t data_index(const RegionMarch& R, const Index3& c) {
+    return (c[0] - R.blo[0]) + R.stride[1] * (c[1] - R.blo[1]) + R.stride[2] * (c[2] - R.blo[2]);
+}
+inline int64_t cube_index(const RegionMarch& R, const Index3& c) {
+    return (c[0] - R.clo[0]) + R.cstride[1] * (c[1] - R.clo[1]) + R.cstride[2] * (c[2] - R.clo[2]);
+}
+inline int64_t group_index(const RegionMarch& R, const Index3& c) {
+    return ((c[0] - R.clo[0]) >> kGroupShift) + R.gstride[1] * ((c[1] - R.clo[1]) >> kGroupShift) +
+           R.gstride[2] * ((c[2] - R.clo[2]) >> kGroupShift);
+}
+
 // The ray is in transparent cube c at t, inside a group of transparent cubes: moves it
 // to the cube after the group's exit plane, as the cube-by-cube march would get there
 // (each axis's planes crossed in t order; planes at equal t are crossed together, which
@@ -76,9 +95,7 @@ inline bool skip_group(const Ray& ray, double b, const RegionMarch& R, const int
         if (step[k] == 0) continue;
         const int64_t g0 = R.clo[k] + (((c[k] - R.clo[k]) >> kGroupShift) << kGroupShift);
         edge[k] = step[k] > 0 ? std::min(g0 + kGroup - 1, R.chi[k]) : g0;
-        // The plane the march's tn[k] would be in the edge cube: the same expression.
-        const double tk =
-            (R.coord(k, step[k] > 0 ? edge[k] + 1 : edge[k]) - ray.o[k]) * ray.invd[k];
+        const double tk = exit_plane_t(R, ray, k, edge[k], step[k]);
         if (tk < tx) {
             tx = tk;
             mx = k;
@@ -92,13 +109,13 @@ inline bool skip_group(const Ray& ray, double b, const RegionMarch& R, const int
         if (step[k] == 0 || k == mx) continue;
         while (c[k] != edge[k] && tn[k] <= tx) {
             c[k] += step[k];
-            tn[k] = (R.coord(k, step[k] > 0 ? c[k] + 1 : c[k]) - ray.o[k]) * ray.invd[k];
+            tn[k] = exit_plane_t(R, ray, k, c[k], step[k]);
             ++entered;
         }
     }
     entered += static_cast<uint64_t>(std::abs(next - c[mx]));
     c[mx] = next;
-    tn[mx] = (R.coord(mx, step[mx] > 0 ? next + 1 : next) - ray.o[mx]) * ray.invd[mx];
+    tn[mx] = exit_plane_t(R, ray, mx, next, step[mx]);
     // The cubes left behind (the cube now entered is counted when the march leaves it).
     count.all += entered;
     t = tx;
@@ -123,12 +140,12 @@ void march_region_in(const Ray& ray, double a, double b, const RegionMarch& R, c
             while (c[k] < R.chi[k] && (R.coord(k, c[k] + 1) - o) * id <= a) ++c[k];
             while (c[k] > R.clo[k] && (R.coord(k, c[k]) - o) * id > a) --c[k];
             step[k] = 1;
-            tn[k] = (R.coord(k, c[k] + 1) - o) * id;
+            tn[k] = exit_plane_t(R, ray, k, c[k], 1);
         } else if (ray.d[k] < 0) {
             while (c[k] > R.clo[k] && (R.coord(k, c[k]) - o) * id <= a) --c[k];
             while (c[k] < R.chi[k] && (R.coord(k, c[k] + 1) - o) * id > a) ++c[k];
             step[k] = -1;
-            tn[k] = (R.coord(k, c[k]) - o) * id;
+            tn[k] = exit_plane_t(R, ray, k, c[k], -1);
         } else {
             while (c[k] < R.chi[k] && R.coord(k, c[k] + 1) <= o) ++c[k];
             while (c[k] > R.clo[k] && R.coord(k, c[k]) > o) --c[k];
@@ -136,31 +153,24 @@ void march_region_in(const Ray& ray, double a, double b, const RegionMarch& R, c
             tn[k] = INFINITY;
         }
     }
-    int64_t base =
-        (c[0] - R.blo[0]) + R.stride[1] * (c[1] - R.blo[1]) + R.stride[2] * (c[2] - R.blo[2]);
-    int64_t cube =
-        (c[0] - R.clo[0]) + R.cstride[1] * (c[1] - R.clo[1]) + R.cstride[2] * (c[2] - R.clo[2]);
+    int64_t base = data_index(R, c);
+    int64_t cube = cube_index(R, c);
     const int64_t sx = R.stride[1], sxy = R.stride[2];
     double t = a;
     double v[8];
     for (;;) {
-        if (R.group_clear && bit(R.clear, cube)) {
-            const int64_t g = ((c[0] - R.clo[0]) >> kGroupShift) +
-                              R.gstride[1] * ((c[1] - R.clo[1]) >> kGroupShift) +
-                              R.gstride[2] * ((c[2] - R.clo[2]) >> kGroupShift);
-            if (bit(R.group_clear, g) && skip_group(ray, b, R, step, c, tn, t, count)) {
-                base = (c[0] - R.blo[0]) + R.stride[1] * (c[1] - R.blo[1]) +
-                       R.stride[2] * (c[2] - R.blo[2]);
-                cube = (c[0] - R.clo[0]) + R.cstride[1] * (c[1] - R.clo[1]) +
-                       R.cstride[2] * (c[2] - R.clo[2]);
-                continue;
-            }
+        const bool clear = bit(R.clear, cube);
+        if (clear && R.group_clear && bit(R.group_clear, group_index(R, c)) &&
+            skip_group(ray, b, R, step, c, tn, t, count)) {
+            base = data_index(R, c);
+            cube = cube_index(R, c);
+            continue;
         }
         const int m = tn[0] <= tn[1] ? (tn[0] <= tn[2] ? 0 : 2) : (tn[1] <= tn[2] ? 1 : 2);
         const double te = std::min(tn[m], b);
         // Cubes outside the ray's range are stepped over, not sampled: their crossings
         // still place the samples of a cube that straddles a limit.
-        if (te > t && te > ray.cut0 && t < ray.cut1 && !(R.clear[cube >> 6] >> (cube & 63) & 1)) {
+        if (te > t && te > ray.cut0 && t < ray.cut1 && !clear) {
             cube_corners(data + base, sx, sxy, v);
             const Vec3 lo{R.coord(0, c[0]), R.coord(1, c[1]), R.coord(2, c[2])};
             integrate_box(ray, t, te, lo, R.inv, v, sh, acc);
@@ -175,7 +185,7 @@ void march_region_in(const Ray& ray, double a, double b, const RegionMarch& R, c
         if (c[m] < R.clo[m] || c[m] > R.chi[m]) break;
         base += step[m] * R.stride[m];
         cube += step[m] * R.cstride[m];
-        tn[m] = (R.coord(m, step[m] > 0 ? c[m] + 1 : c[m]) - ray.o[m]) * ray.invd[m];
+        tn[m] = exit_plane_t(R, ray, m, c[m], step[m]);
     }
 }
 
