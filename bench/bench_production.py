@@ -66,7 +66,8 @@ def sample_loop_limits() -> dict:
     cxx = os.environ.get("CXX") or shutil.which("c++") or shutil.which("g++")
     if cxx is None:
         return {"error": "no C++ compiler found (CXX, c++, g++)"}
-    base = [cxx, "-std=c++17", "-O3", "-DNDEBUG", "-Wno-psabi"]  # CMake's Release flags
+    # CMake's Release flags and the core's -ffp-contract=off
+    base = [cxx, "-std=c++17", "-O3", "-DNDEBUG", "-ffp-contract=off", "-Wno-psabi"]
     builds = {
         "portable, no auto-vectorisation": ["-fno-tree-vectorize", "-fno-tree-slp-vectorize"],
         "portable (x86-64 baseline)": [],

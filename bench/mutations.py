@@ -249,6 +249,36 @@ MUTATIONS = [
         "const double f = (i + 1.0) / n;",
         'general cells sampled at the end of each slab, not its midpoint (mapping="linear")',
     ),
+    # The region march shades its crossings in batches (sample_batch.h): the same
+    # mistakes planted there.
+    Mutation(
+        "batch_yz_swap",
+        "sample_batch.cpp",
+        "const double u = u_[0][l], w1 = u_[1][l], w2 = u_[2][l];",
+        "const double u = u_[0][l], w1 = u_[2][l], w2 = u_[1][l];",
+        "y and z interpolation weights swapped in the region march's batched samples",
+    ),
+    Mutation(
+        "batch_left_riemann",
+        "sample_batch.h",
+        "const double t = ta + (i + 0.5) * ds;",
+        "const double t = ta + i * ds;",
+        "batched samples at the start of each step, not its midpoint",
+    ),
+    Mutation(
+        "batch_unattenuated",
+        "sample_batch.cpp",
+        "const double w = acc.T * o[l];",
+        "const double w = o[l];",
+        "a batched sample's emission not attenuated by the transparency in front of it",
+    ),
+    Mutation(
+        "batch_log_series_everywhere",
+        "sample_batch.cpp",
+        "if (live[l] && a < 1.0 && !(a < 1e-3)) lg[l] = std::log(1.0 - a);",
+        "if (live[l] && a < 1.0 && !(a < 1.0)) lg[l] = std::log(1.0 - a);",
+        "batched samples take log1p's four-term series at every alpha, not below 1e-3 only",
+    ),
     Mutation(
         "no_attenuation",
         "segment.h",

@@ -10,9 +10,11 @@
 // Three kernels: "scalar" marches one ray at a time; "packet" marches 16 adjacent rays
 // together as lane loops over plain arrays, for the compiler's auto-vectoriser;
 // "vector16" is that packet written with 16-wide float vector extensions (one AVX-512
-// register, two AVX2 or four SSE registers). bench_production.py
-// builds this file with the core's Release flags (-O3 -DNDEBUG, C++17), with and
-// without -fno-tree-vectorize and -march=native, and reads one line per kernel:
+// register, two AVX2 or four SSE registers). Two more, "exact_scalar" and
+// "exact_vector8", compute what the renderer's own samples compute, in double (see
+// there): the limit for samples that keep today's images. bench_production.py builds
+// this file with the core's Release flags (-O3 -DNDEBUG, C++17, -ffp-contract=off), with
+// and without -fno-tree-vectorize and -march=native, and reads one line per kernel:
 //     <kernel> <samples> <seconds> <checksum>
 #include <chrono>
 #include <cmath>
@@ -110,9 +112,10 @@ inline void packet_origins(int px, int py, V& ox, V& oy, V& oz) {
     }
 }
 
-int steps(const Scene& s) {  // samples per ray that stay inside the block
-    return int((kN - 2.f) / (s.dir[2] * kDs)) - 2;
+int steps_for(float dir_z) {  // samples per ray that stay inside the block
+    return int((kN - 2.f) / (dir_z * kDs)) - 2;
 }
+int steps(const Scene& s) { return steps_for(s.dir[2]); }
 
 double scalar(const Scene& s, int side) {
     const int n = steps(s);
@@ -238,10 +241,174 @@ double vector_ext(const Scene& s, int side) {
     return sum;
 }
 
-template <class F>
-void run(const char* name, const Scene& s, F kernel) {
+// ------------------------------------------------------------ the renderer's own sample
+// What one of the renderer's samples computes, which its images fix operation by
+// operation (integrate.h, transfer_function.h, segment.h): double values, a 256-entry
+// RGBA table interpolated linearly, the slab opacity o = 1 - (1 - a)^ds as
+// -expm1(ds log1p(-a)) by short series where they are small and libm's log / exp
+// elsewhere, compositing in double. "exact_scalar" marches one ray at a time;
+// "exact_vector8" marches 8 adjacent rays of a row with 8-wide double vector
+// extensions, calling libm per lane only where a series does not apply, so every lane
+// computes the scalar kernel's values bit for bit (the checksums are equal).
+constexpr int kExactLanes = 8;
+constexpr double kUnitDs = 0.01;  // ds in units of alpha's slab: 0.02 per cell, 2 samples
+
+struct ExactScene {
+    std::vector<double> v;   // kN^3 values in [0, 1]
+    double rgba[kTable][4];  // straight colour and alpha per unit length
+    double dir[3];
+};
+
+ExactScene make_exact_scene(const Scene& f) {
+    ExactScene s;
+    s.v.assign(f.v.begin(), f.v.end());
+    for (int t = 0; t < kTable; ++t) {
+        const double u = t / double(kTable - 1);
+        s.rgba[t][0] = u;
+        s.rgba[t][1] = 1 - u;
+        s.rgba[t][2] = 0.5 * u;
+        s.rgba[t][3] = 0.9 * u * u;  // most samples take log(1 - a), then the series opacity
+    }
+    for (int a = 0; a < 3; ++a) s.dir[a] = f.dir[a];
+    return s;
+}
+
+inline double trilinear_d(const double* v, double x, double y, double z) {
+    const int i = int(x), j = int(y), k = int(z);
+    const double fx = x - i, fy = y - j, fz = z - k;
+    const double* c = v + ((k * kN + j) * kN + i);
+    constexpr int sy = kN, sz = kN * kN;
+    const double a = c[0] + fx * (c[1] - c[0]);
+    const double b = c[sy] + fx * (c[sy + 1] - c[sy]);
+    const double cc = c[sz] + fx * (c[sz + 1] - c[sz]);
+    const double d = c[sz + sy] + fx * (c[sz + sy + 1] - c[sz + sy]);
+    const double e = a + fy * (b - a);
+    const double g = cc + fy * (d - cc);
+    return e + fz * (g - e);
+}
+
+// segment.h's series for -log1p(-a) (a < 1e-3) and -expm1(x) (x > -1/16).
+inline double log1m_series(double a) { return -a * (1.0 + a * (0.5 + a * (1.0 / 3 + a * 0.25))); }
+template <class D>
+inline D expm1_series(D x) {
+    const D x2 = x * x, x4 = x2 * x2;
+    const D p01 = 1.0 + x * (1.0 / 2);
+    const D p23 = 1.0 / 6 + x * (1.0 / 24);
+    const D p45 = 1.0 / 120 + x * (1.0 / 720);
+    const D p67 = 1.0 / 5040 + x * (1.0 / 40320);
+    const D p8 = D{} + 1.0 / 362880;
+    return -x * ((p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * p8));
+}
+
+double exact_scalar(const ExactScene& s, int side) {
+    const int n = steps_for(s.dir[2]);
+    double sum = 0;
+    for (int py = 0; py < side; ++py)
+        for (int px = 0; px < side; ++px) {
+            const double ox = 4.0 + 0.25 * px, oy = 4.0 + 0.25 * py, oz = 0.5;
+            double T = 1, er = 0, eg = 0, eb = 0;
+            for (int st = 0; st < n; ++st) {
+                const double t = (st + 0.5) * kDs;
+                const double val = trilinear_d(s.v.data(), ox + t * s.dir[0], oy + t * s.dir[1],
+                                               oz + t * s.dir[2]);
+                double f = val * (kTable - 1);
+                f = f > 0 ? f : 0;
+                f = f < kTable - 1 ? f : kTable - 1;
+                const int e = int(f) < kTable - 1 ? int(f) : kTable - 2;
+                const double w = f - e;
+                double c[4];
+                for (int q = 0; q < 4; ++q)
+                    c[q] = s.rgba[e][q] + w * (s.rgba[e + 1][q] - s.rgba[e][q]);
+                const double a = c[3];
+                if (!(a > 0)) continue;
+                const double lg = a < 1e-3 ? log1m_series(a) : std::log(1.0 - a);
+                const double x = kUnitDs * lg;
+                const double o = x > -0.0625 ? expm1_series(x) : 1.0 - std::exp(x);
+                const double wt = T * o;
+                er += wt * c[0];
+                eg += wt * c[1];
+                eb += wt * c[2];
+                T *= 1.0 - o;
+            }
+            sum += er + eg + eb + T;
+        }
+    return sum;
+}
+
+typedef double vd __attribute__((vector_size(8 * kExactLanes)));
+typedef int64_t vl __attribute__((vector_size(8 * kExactLanes)));
+
+double exact_vector8(const ExactScene& s, int side) {
+    const int n = steps_for(s.dir[2]);
+    constexpr int sy = kN, sz = kN * kN;
+    const double* v = s.v.data();
+    double sum = 0;
+    for (int py = 0; py < side; ++py)
+        for (int px = 0; px < side; px += kExactLanes) {
+            vd ox, oy = {}, oz = {}, T = {}, er = {}, eg = {}, eb = {};
+            for (int l = 0; l < kExactLanes; ++l) ox[l] = 4.0 + 0.25 * (px + l);
+            oy += 4.0 + 0.25 * py;
+            oz += 0.5;
+            T += 1.0;
+            for (int st = 0; st < n; ++st) {
+                const double t = (st + 0.5) * kDs;
+                const vd x = ox + t * s.dir[0], y = oy + t * s.dir[1], z = oz + t * s.dir[2];
+                const vl i = __builtin_convertvector(x, vl), j = __builtin_convertvector(y, vl),
+                         k = __builtin_convertvector(z, vl);
+                const vd fx = x - __builtin_convertvector(i, vd),
+                         fy = y - __builtin_convertvector(j, vd),
+                         fz = z - __builtin_convertvector(k, vd);
+                const vl off = (k * kN + j) * kN + i;
+                vd c0, c1, c2, c3, c4, c5, c6, c7;
+                for (int l = 0; l < kExactLanes; ++l) {
+                    const double* c = v + off[l];
+                    c0[l] = c[0], c1[l] = c[1], c2[l] = c[sy], c3[l] = c[sy + 1];
+                    c4[l] = c[sz], c5[l] = c[sz + 1], c6[l] = c[sz + sy], c7[l] = c[sz + sy + 1];
+                }
+                const vd a = c0 + fx * (c1 - c0), b = c2 + fx * (c3 - c2);
+                const vd cc = c4 + fx * (c5 - c4), d = c6 + fx * (c7 - c6);
+                const vd e1 = a + fy * (b - a), g = cc + fy * (d - cc);
+                const vd val = e1 + fz * (g - e1);
+                vd f = val * double(kTable - 1);
+                f = f > 0 ? f : vd{};
+                f = f < kTable - 1 ? f : vd{} + double(kTable - 1);
+                vl e = __builtin_convertvector(f, vl);
+                e = e < kTable - 1 ? e : vl{} + (kTable - 2);
+                const vd w = f - __builtin_convertvector(e, vd);
+                vd c[4];
+                for (int q = 0; q < 4; ++q) {
+                    vd lo, hi;
+                    for (int l = 0; l < kExactLanes; ++l) {
+                        lo[l] = s.rgba[e[l]][q];
+                        hi[l] = s.rgba[e[l] + 1][q];
+                    }
+                    c[q] = lo + w * (hi - lo);
+                }
+                const vd al = c[3];
+                // Series where they apply, libm in the lanes where they do not.
+                vd lg = -al * (1.0 + al * (0.5 + al * (1.0 / 3 + al * 0.25)));
+                for (int l = 0; l < kExactLanes; ++l)
+                    if (!(al[l] < 1e-3)) lg[l] = std::log(1.0 - al[l]);
+                const vd xo = kUnitDs * lg;
+                vd o = expm1_series(xo);
+                for (int l = 0; l < kExactLanes; ++l)
+                    if (!(xo[l] > -0.0625)) o[l] = 1.0 - std::exp(xo[l]);
+                o = al > 0 ? o : vd{};  // a sample of alpha 0 composites nothing
+                const vd wt = T * o;
+                er += wt * c[0];
+                eg += wt * c[1];
+                eb += wt * c[2];
+                T *= 1.0 - o;
+            }
+            for (int l = 0; l < kExactLanes; ++l) sum += er[l] + eg[l] + eb[l] + T[l];
+        }
+    return sum;
+}
+
+template <class S, class F>
+void run(const char* name, const S& s, F kernel, int nsteps) {
     const int side = 256;  // 65,536 rays
-    const double samples = double(side) * side * steps(s);
+    const double samples = double(side) * side * nsteps;
     double best = 1e300, check = 0;
     for (int rep = 0; rep < 5; ++rep) {  // best of 5: the machine is shared
         auto t0 = std::chrono::steady_clock::now();
@@ -249,15 +416,18 @@ void run(const char* name, const Scene& s, F kernel) {
         double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         if (sec < best) best = sec;
     }
-    std::printf("%s %.0f %.6f %.9g\n", name, samples, best, check);
+    std::printf("%s %.0f %.6f %.17g\n", name, samples, best, check);
 }
 
 }  // namespace
 
 int main() {
     Scene s = make_scene();
-    run("scalar", s, scalar);
-    run("packet", s, packet);
-    run("vector16", s, vector_ext);
+    run("scalar", s, scalar, steps(s));
+    run("packet", s, packet, steps(s));
+    run("vector16", s, vector_ext, steps(s));
+    const ExactScene x = make_exact_scene(s);
+    run("exact_scalar", x, exact_scalar, steps(s));
+    run("exact_vector8", x, exact_vector8, steps(s));
     return 0;
 }

@@ -61,6 +61,13 @@ else()
   endif()
 endif()
 target_compile_options(amrstitch_core PRIVATE ${AMRSTITCH_WARNINGS})
+if(NOT MSVC)
+  # No fused multiply-adds the source does not write: every build, whatever instructions
+  # it may use (arm64 contracts by default), computes the same values, and the batched
+  # samples (sample_batch.h) those of integrate_box.
+  # MSVC does not contract by default.
+  target_compile_options(amrstitch_core PUBLIC -ffp-contract=off)
+endif()
 
 if(AMRSTITCH_MODULE)
   pybind11_add_module(_core ${BINDING_SOURCES})

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "core/sample_batch.h"
+
 namespace amrstitch {
 namespace {
 
@@ -158,6 +160,10 @@ void march_region_in(const Ray& ray, double a, double b, const RegionMarch& R, c
     const int64_t sx = R.stride[1], sxy = R.stride[2];
     double t = a;
     double v[8];
+    // Crossings wholly inside the ray's range are shaded in batches; a cut one (at most
+    // two per piece) or other shading settings take integrate_box, after the batch.
+    const bool batched = SampleBatch::takes(sh);
+    SampleBatch batch;
     for (;;) {
         const bool clear = bit(R.clear, cube);
         if (clear && R.group_clear && bit(R.group_clear, group_index(R, c)) &&
@@ -171,9 +177,14 @@ void march_region_in(const Ray& ray, double a, double b, const RegionMarch& R, c
         // Cubes outside the ray's range are stepped over, not sampled: their crossings
         // still place the samples of a cube that straddles a limit.
         if (te > t && te > ray.cut0 && t < ray.cut1 && !clear) {
-            cube_corners(data + base, sx, sxy, v);
             const Vec3 lo{R.coord(0, c[0]), R.coord(1, c[1]), R.coord(2, c[2])};
-            integrate_box(ray, t, te, lo, R.inv, v, sh, acc);
+            if (batched && !crosses_range(ray, t, te)) {
+                batch.add_box(ray, t, te, lo, R.inv, data + base, sx, sxy, sh, acc);
+            } else {
+                batch.flush(sh, acc);
+                cube_corners(data + base, sx, sxy, v);
+                integrate_box(ray, t, te, lo, R.inv, v, sh, acc);
+            }
             ++count.shaded;
         }
         if (te > t) {
@@ -187,6 +198,7 @@ void march_region_in(const Ray& ray, double a, double b, const RegionMarch& R, c
         cube += step[m] * R.cstride[m];
         tn[m] = exit_plane_t(R, ray, m, c[m], step[m]);
     }
+    batch.flush(sh, acc);
 }
 
 }  // namespace
