@@ -66,8 +66,10 @@ def sample_loop_limits() -> dict:
     cxx = os.environ.get("CXX") or shutil.which("c++") or shutil.which("g++")
     if cxx is None:
         return {"error": "no C++ compiler found (CXX, c++, g++)"}
-    # CMake's Release flags and the core's -ffp-contract=off
+    # CMake's Release flags and the core's -ffp-contract=off; the core's headers for the
+    # renderer's own series
     base = [cxx, "-std=c++17", "-O3", "-DNDEBUG", "-ffp-contract=off", "-Wno-psabi"]
+    base += ["-I", str(HERE.parent / "native" / "src")]
     builds = {
         "portable, no auto-vectorisation": ["-fno-tree-vectorize", "-fno-tree-slp-vectorize"],
         "portable (x86-64 baseline)": [],

@@ -132,8 +132,8 @@ MUTATIONS = [
     Mutation(
         "yz_swap",
         "integrate.h",
-        "sh.shade(trilinear(v, u0, u1, u2), c);",
-        "sh.shade(trilinear(v, u0, u2, u1), c);",
+        "sh.shade(trilinear(v, u[0], u[1], u[2]), c);",
+        "sh.shade(trilinear(v, u[0], u[2], u[1]), c);",
         "y and z interpolation weights swapped in integrate_box",
     ),
     Mutation(
@@ -237,7 +237,7 @@ MUTATIONS = [
         "integrate.h",
         "const double t = ta + (i + 0.5) * ds;",
         "const double t = ta + i * ds;",
-        "box cells sampled at the start of each step, not its midpoint",
+        "box cells sampled at the start of each step, not its midpoint (one at a time and batched)",
     ),
     # Under mapping="exact" this only moves Newton's first guess (equivalent there); under
     # "linear" it hides in the LINEAR allowance of the generated layouts, and is caught
@@ -259,13 +259,6 @@ MUTATIONS = [
         "y and z interpolation weights swapped in the region march's batched samples",
     ),
     Mutation(
-        "batch_left_riemann",
-        "sample_batch.h",
-        "const double t = ta + (i + 0.5) * ds;",
-        "const double t = ta + i * ds;",
-        "batched samples at the start of each step, not its midpoint",
-    ),
-    Mutation(
         "batch_unattenuated",
         "sample_batch.cpp",
         "const double w = acc.T * o[l];",
@@ -275,7 +268,7 @@ MUTATIONS = [
     Mutation(
         "batch_log_series_everywhere",
         "sample_batch.cpp",
-        "if (live[l] && a < 1.0 && !(a < 1e-3)) lg[l] = std::log(1.0 - a);",
+        "if (live[l] && a < 1.0 && !(a < kLogSeriesBelow)) lg[l] = std::log(1.0 - a);",
         "if (live[l] && a < 1.0 && !(a < 1.0)) lg[l] = std::log(1.0 - a);",
         "batched samples take log1p's four-term series at every alpha, not below 1e-3 only",
     ),

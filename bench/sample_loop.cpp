@@ -12,9 +12,10 @@
 // "vector16" is that packet written with 16-wide float vector extensions (one AVX-512
 // register, two AVX2 or four SSE registers). Two more, "exact_scalar" and
 // "exact_vector8", compute what the renderer's own samples compute, in double (see
-// there): the limit for samples that keep today's images. bench_production.py builds
-// this file with the core's Release flags (-O3 -DNDEBUG, C++17, -ffp-contract=off), with
-// and without -fno-tree-vectorize and -march=native, and reads one line per kernel:
+// there; they take the renderer's series from native/src/core/segment.h): the limit for
+// samples that keep today's images. bench_production.py builds this file with the core's
+// Release flags (-O3 -DNDEBUG, C++17, -ffp-contract=off, -I native/src), with and without
+// -fno-tree-vectorize and -march=native, and reads one line per kernel:
 //     <kernel> <samples> <seconds> <checksum>
 #include <chrono>
 #include <cmath>
@@ -22,6 +23,8 @@
 #include <cstdio>
 #include <cstring>
 #include <vector>
+
+#include "core/segment.h"  // the renderer's series, for the exact_* kernels
 
 namespace {
 
@@ -287,19 +290,6 @@ inline double trilinear_d(const double* v, double x, double y, double z) {
     return e + fz * (g - e);
 }
 
-// segment.h's series for -log1p(-a) (a < 1e-3) and -expm1(x) (x > -1/16).
-inline double log1m_series(double a) { return -a * (1.0 + a * (0.5 + a * (1.0 / 3 + a * 0.25))); }
-template <class D>
-inline D expm1_series(D x) {
-    const D x2 = x * x, x4 = x2 * x2;
-    const D p01 = 1.0 + x * (1.0 / 2);
-    const D p23 = 1.0 / 6 + x * (1.0 / 24);
-    const D p45 = 1.0 / 120 + x * (1.0 / 720);
-    const D p67 = 1.0 / 5040 + x * (1.0 / 40320);
-    const D p8 = D{} + 1.0 / 362880;
-    return -x * ((p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * p8));
-}
-
 double exact_scalar(const ExactScene& s, int side) {
     const int n = steps_for(s.dir[2]);
     double sum = 0;
@@ -321,9 +311,9 @@ double exact_scalar(const ExactScene& s, int side) {
                     c[q] = s.rgba[e][q] + w * (s.rgba[e + 1][q] - s.rgba[e][q]);
                 const double a = c[3];
                 if (!(a > 0)) continue;
-                const double lg = a < 1e-3 ? log1m_series(a) : std::log(1.0 - a);
-                const double x = kUnitDs * lg;
-                const double o = x > -0.0625 ? expm1_series(x) : 1.0 - std::exp(x);
+                const double lg =
+                    a < amrstitch::kLogSeriesBelow ? amrstitch::log1m_series(a) : std::log(1.0 - a);
+                const double o = amrstitch::opacity_of(kUnitDs * lg);
                 const double wt = T * o;
                 er += wt * c[0];
                 eg += wt * c[1];
@@ -386,13 +376,13 @@ double exact_vector8(const ExactScene& s, int side) {
                 }
                 const vd al = c[3];
                 // Series where they apply, libm in the lanes where they do not.
-                vd lg = -al * (1.0 + al * (0.5 + al * (1.0 / 3 + al * 0.25)));
+                vd lg = amrstitch::log1m_series(al);
                 for (int l = 0; l < kExactLanes; ++l)
-                    if (!(al[l] < 1e-3)) lg[l] = std::log(1.0 - al[l]);
+                    if (!(al[l] < amrstitch::kLogSeriesBelow)) lg[l] = std::log(1.0 - al[l]);
                 const vd xo = kUnitDs * lg;
-                vd o = expm1_series(xo);
+                vd o = amrstitch::opacity_series(xo);
                 for (int l = 0; l < kExactLanes; ++l)
-                    if (!(xo[l] > -0.0625)) o[l] = 1.0 - std::exp(xo[l]);
+                    if (!(xo[l] > amrstitch::kOpacitySeriesAbove)) o[l] = 1.0 - std::exp(xo[l]);
                 o = al > 0 ? o : vd{};  // a sample of alpha 0 composites nothing
                 const vd wt = T * o;
                 er += wt * c[0];

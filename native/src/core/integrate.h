@@ -119,6 +119,19 @@ inline bool param_in_cube(const Ray& r, double t, const Vec3& lo, const Vec3& in
     return u >= -tol && u <= 1.0 + tol;
 }
 
+// Cube parameters of sample i of a crossing cut into slabs ds long from ta, in the
+// axis-aligned cube with lower corner lo and 1/size inv: its slab's midpoint. The
+// crossing must lie in this cube (the caller's march chose it).
+inline Vec3 box_sample(const Ray& r, double ta, double ds, int i, const Vec3& lo, const Vec3& inv) {
+    const double t = ta + (i + 0.5) * ds;
+    const Vec3 u{(r.o[0] + t * r.d[0] - lo[0]) * inv[0], (r.o[1] + t * r.d[1] - lo[1]) * inv[1],
+                 (r.o[2] + t * r.d[2] - lo[2]) * inv[2]};
+    AMRSTITCH_DCHECK(param_in_cube(r, t, lo, inv, 0, u[0]) &&
+                     param_in_cube(r, t, lo, inv, 1, u[1]) &&
+                     param_in_cube(r, t, lo, inv, 2, u[2]));
+    return u;
+}
+
 // [ta, tb] inside an axis-aligned cube with lower corner lo and 1/size inv; its
 // parameters are exactly linear in position, so sampled values are exact. The caller
 // has already skipped transparent cells (Shading::skip), once per cell.
@@ -145,15 +158,8 @@ inline void integrate_box(const Ray& r, double ta, double tb, const Vec3& lo, co
     for (int i = 0; i < n; ++i) {
         double len = ds;
         if (cut && !((len = slab_in_range(r, ta, tb, ds, i, n)) > 0)) continue;
-        const double t = ta + (i + 0.5) * ds;
-        const double u0 = (r.o[0] + t * r.d[0] - lo[0]) * inv[0];
-        const double u1 = (r.o[1] + t * r.d[1] - lo[1]) * inv[1];
-        const double u2 = (r.o[2] + t * r.d[2] - lo[2]) * inv[2];
-        // [ta, tb] must lie in this cube: the caller's march chose it.
-        AMRSTITCH_DCHECK(param_in_cube(r, t, lo, inv, 0, u0) &&
-                         param_in_cube(r, t, lo, inv, 1, u1) &&
-                         param_in_cube(r, t, lo, inv, 2, u2));
-        sh.shade(trilinear(v, u0, u1, u2), c);
+        const Vec3 u = box_sample(r, ta, ds, i, lo, inv);
+        sh.shade(trilinear(v, u[0], u[1], u[2]), c);
         acc.sample(c, len * sh.inv_unit);
     }
 }

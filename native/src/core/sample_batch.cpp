@@ -62,29 +62,21 @@ void SampleBatch::flush(const Shading& sh, Accum& acc) {
         const double ds = len_[l] * sh.inv_unit;
         live[l] = ds > 0 && a > 0;
         c[3][l] = a;
-        lg[l] = -a * (1.0 + a * (0.5 + a * (1.0 / 3 + a * 0.25)));
+        lg[l] = log1m_series(a);
         x[l] = ds;
     }
     for (int l = 0; l < n; ++l) {
         const double a = c[3][l];
-        if (live[l] && a < 1.0 && !(a < 1e-3)) lg[l] = std::log(1.0 - a);
+        if (live[l] && a < 1.0 && !(a < kLogSeriesBelow)) lg[l] = std::log(1.0 - a);
     }
     for (int l = 0; l < n; ++l) x[l] *= lg[l];
-    for (int l = 0; l < n; ++l) {
-        // opacity_of()'s series, lane by lane (it is exact where x > -1/16).
-        const double y = x[l], y2 = y * y, y4 = y2 * y2;
-        const double p01 = 1.0 + y * (1.0 / 2);
-        const double p23 = 1.0 / 6 + y * (1.0 / 24);
-        const double p45 = 1.0 / 120 + y * (1.0 / 720);
-        const double p67 = 1.0 / 5040 + y * (1.0 / 40320);
-        const double p8 = 1.0 / 362880;
-        o[l] = -y * ((p01 + y2 * p23) + y4 * ((p45 + y2 * p67) + y4 * p8));
-    }
+    // opacity_of(): its series in every lane, exp in the lanes where it does not apply.
+    for (int l = 0; l < n; ++l) o[l] = opacity_series(x[l]);
     for (int l = 0; l < n; ++l) {
         if (!live[l]) continue;
         if (!(c[3][l] < 1.0)) {
             o[l] = 1.0;
-        } else if (!(x[l] > -0.0625)) {
+        } else if (!(x[l] > kOpacitySeriesAbove)) {
             o[l] = 1.0 - std::exp(x[l]);
         }
     }

@@ -39,16 +39,8 @@ class SampleBatch {
             static_cast<double>(d[sxy]),      static_cast<double>(d[sxy + 1]),
             static_cast<double>(d[sxy + sx]), static_cast<double>(d[sxy + sx + 1])};
         for (int i = 0; i < n; ++i, ++count_) {
-            const double t = ta + (i + 0.5) * ds;
-            const double u0 = (r.o[0] + t * r.d[0] - lo[0]) * inv[0];
-            const double u1 = (r.o[1] + t * r.d[1] - lo[1]) * inv[1];
-            const double u2 = (r.o[2] + t * r.d[2] - lo[2]) * inv[2];
-            AMRSTITCH_DCHECK(param_in_cube(r, t, lo, inv, 0, u0) &&
-                             param_in_cube(r, t, lo, inv, 1, u1) &&
-                             param_in_cube(r, t, lo, inv, 2, u2));
-            u_[0][count_] = u0;
-            u_[1][count_] = u1;
-            u_[2][count_] = u2;
+            const Vec3 u = box_sample(r, ta, ds, i, lo, inv);
+            for (int k = 0; k < 3; ++k) u_[k][count_] = u[k];
             for (int q = 0; q < 8; ++q) v_[q][count_] = c[q];
             len_[count_] = ds;
         }

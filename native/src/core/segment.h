@@ -26,21 +26,33 @@ struct Segment {
     double key() const { return t0 < t1 ? t0 : t1; }
 };
 
-// 1 - exp(x) for an optical depth -x >= 0 (so o in [0, 1]), by a short series where x is
-// small (same values as -expm1(x) to 1e-15 relative, half the cost), exp elsewhere.
+// Where the short series below apply: -expm1(x) for x above this, log1p(-a) for a below.
+constexpr double kOpacitySeriesAbove = -0.0625;
+constexpr double kLogSeriesBelow = 1e-3;
+
+// -expm1(x) = -x (1 + x/2! + ... + x^8/9!) for x > kOpacitySeriesAbove: truncation below
+// 1e-15 relative, half the cost of expm1. Estrin's scheme keeps the dependency chain short.
+// D: double, or a vector of doubles (bench/sample_loop.cpp), computed lane by lane alike.
+template <typename D>
+inline D opacity_series(D x) {
+    const D x2 = x * x, x4 = x2 * x2;
+    const D p01 = 1.0 + x * (1.0 / 2);
+    const D p23 = 1.0 / 6 + x * (1.0 / 24);
+    const D p45 = 1.0 / 120 + x * (1.0 / 720);
+    const D p67 = 1.0 / 5040 + x * (1.0 / 40320);
+    return -x * ((p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * (1.0 / 362880)));
+}
+
+// log1p(-a) for 0 <= a < kLogSeriesBelow: relative error below 1e-13.
+template <typename D>
+inline D log1m_series(D a) {
+    return -a * (1.0 + a * (0.5 + a * (1.0 / 3 + a * 0.25)));
+}
+
+// 1 - exp(x) for an optical depth -x >= 0 (so o in [0, 1]), by the short series where x
+// is small (same values as -expm1(x) to 1e-15 relative), exp elsewhere.
 inline double opacity_of(double x) {
-    if (x > -0.0625) {
-        // -expm1(x) = -x (1 + x/2! + ... + x^8/9!): truncation below 1e-15 relative
-        // for |x| < 1/16. Estrin's scheme keeps the dependency chain short.
-        const double x2 = x * x, x4 = x2 * x2;
-        const double p01 = 1.0 + x * (1.0 / 2);
-        const double p23 = 1.0 / 6 + x * (1.0 / 24);
-        const double p45 = 1.0 / 120 + x * (1.0 / 720);
-        const double p67 = 1.0 / 5040 + x * (1.0 / 40320);
-        const double p8 = 1.0 / 362880;
-        return -x * ((p01 + x2 * p23) + x4 * ((p45 + x2 * p67) + x4 * p8));
-    }
-    return 1.0 - std::exp(x);
+    return x > kOpacitySeriesAbove ? opacity_series(x) : 1.0 - std::exp(x);
 }
 
 // Front-to-back accumulation; also the merge of adjacent segments:
@@ -65,8 +77,7 @@ struct Accum {
         if (a < 1.0) {
             // log1p(-a) and -expm1(x) by short series where they are small (relative
             // error below 1e-13), plain log / exp elsewhere: same values, half the cost.
-            const double lg =
-                a < 1e-3 ? -a * (1.0 + a * (0.5 + a * (1.0 / 3 + a * 0.25))) : std::log(1.0 - a);
+            const double lg = a < kLogSeriesBelow ? log1m_series(a) : std::log(1.0 - a);
             o = opacity_of(ds * lg);
         }
         const double w = T * o;
