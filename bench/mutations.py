@@ -254,8 +254,8 @@ MUTATIONS = [
     Mutation(
         "batch_yz_swap",
         "sample_batch.cpp",
-        "const double u = u_[0][l], w1 = u_[1][l], w2 = u_[2][l];",
-        "const double u = u_[0][l], w1 = u_[2][l], w2 = u_[1][l];",
+        "trilinear(Lane{v_, l}, u_[0][l], u_[1][l], u_[2][l])",
+        "trilinear(Lane{v_, l}, u_[0][l], u_[2][l], u_[1][l])",
         "y and z interpolation weights swapped in the region march's batched samples",
     ),
     Mutation(

@@ -2,7 +2,7 @@
 // time: a ray's sequence of cube crossings gives bit-identical transparency and
 // emission either way, over transfer functions with transparent, nearly transparent
 // and opaque entries, log scales, tables of 2 and 3 entries, values outside their range
-// and NaN ("no data"), every sample count that fits, both storages.
+// and NaN ("no data"), every sample count that fits, float-rounded values too.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -83,8 +83,7 @@ int compare_row(std::mt19937_64& rng, const TransferFunction& tf, int samples, i
         // The march skips cubes that Shading::skip finds transparent (NaN corners
         // among them); both ways must still agree on them.
         integrate_box(r, ta, tb, lo, inv, vd, sh, one);
-        // The march's layout: strides 1, 2 and 4 over the cube's 2 x 2 x 2 points.
-        batch.add_box(r, ta, tb, lo, inv, v.data(), 2, 4, sh, batched);
+        batch.add_box(r, ta, tb, lo, inv, vd, sh, batched);
     }
     batch.flush(sh, batched);
     EXPECT_TRUE(batch.empty());

@@ -54,7 +54,10 @@ struct Shading {
     }
 };
 
-inline double trilinear(const double* v, double u, double w1, double w2) {
+// v: the 8 corner values, indexed v[0] .. v[7] (a pointer, or a view of one lane of a
+// batch, sample_batch.cpp).
+template <typename Values>
+inline double trilinear(const Values& v, double u, double w1, double w2) {
     const double a = v[0] + u * (v[1] - v[0]);
     const double b = v[2] + u * (v[3] - v[2]);
     const double c = v[4] + u * (v[5] - v[4]);

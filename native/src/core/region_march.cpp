@@ -177,12 +177,12 @@ void march_region_in(const Ray& ray, double a, double b, const RegionMarch& R, c
         // Cubes outside the ray's range are stepped over, not sampled: their crossings
         // still place the samples of a cube that straddles a limit.
         if (te > t && te > ray.cut0 && t < ray.cut1 && !clear) {
+            cube_corners(data + base, sx, sxy, v);
             const Vec3 lo{R.coord(0, c[0]), R.coord(1, c[1]), R.coord(2, c[2])};
             if (batched && !crosses_range(ray, t, te)) {
-                batch.add_box(ray, t, te, lo, R.inv, data + base, sx, sxy, sh, acc);
+                batch.add_box(ray, t, te, lo, R.inv, v, sh, acc);
             } else {
                 batch.flush(sh, acc);
-                cube_corners(data + base, sx, sxy, v);
                 integrate_box(ray, t, te, lo, R.inv, v, sh, acc);
             }
             ++count.shaded;

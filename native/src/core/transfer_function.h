@@ -100,13 +100,6 @@ class TransferFunction {
         return (x * prescale_ - x0_) * scale_;
     }
 
-    // position()'s constants on a linear scale, for loops that place many values at once
-    // (sample_batch.cpp): f = clamp((value * prescale - x0) * scale, 0, last).
-    struct LinearScale {
-        double prescale, x0, scale, last;
-    };
-    LinearScale linear_scale() const { return {prescale_, x0_, scale_, last_}; }
-
   private:
     // Table position in [0, K-1] of a (non-NaN) value.
     inline double position(double value) const {
